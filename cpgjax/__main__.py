@@ -1,0 +1,5 @@
+import sys
+
+from cpgjax.cli import main
+
+sys.exit(main())

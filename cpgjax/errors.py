@@ -1,0 +1,10 @@
+"""Exceptions for bad input. Every one carries a message for a person, naming what is
+wrong; the CLI prints it on one line and exits with code 2."""
+
+
+class InputError(ValueError):
+    """Base class: the user's input (a file, an argument, a model) is wrong."""
+
+
+class ParamsError(InputError):
+    """A params file or params object is malformed."""

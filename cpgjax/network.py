@@ -1,0 +1,178 @@
+"""One network step, and rollouts over a schedule of commands and perturbations.
+
+Everything here is a pure function of explicit pytrees, so callers can ``jit``,
+``vmap`` and ``grad`` it. A rollout is one ``lax.scan``; a schedule is data (an
+index of the parameter set active at each step, and a state kick added before
+each step), so switching gaits or perturbing the state does not recompile.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import Mapping, NamedTuple, Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from cpgjax import integrate
+from cpgjax.oscillators import MODELS
+from cpgjax.errors import InputError, ParamsError
+from cpgjax.params import CPGConfig, CPGParams, CPGState
+
+
+def _model(model: str):
+    try:
+        return MODELS[model]
+    except KeyError:
+        raise InputError(f"unknown oscillator model '{model}' (choose from {', '.join(MODELS)})") from None
+
+
+def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase") -> CPGState:
+    """Advance the network by ``dt`` seconds."""
+    derivative = _model(model).derivative
+    return integrate.get(method)(lambda s: derivative(params, s), state, dt)
+
+
+def output(state: CPGState, model: str = "phase"):
+    """Joint set-points, rad."""
+    return _model(model).output(state)
+
+
+class Schedule(NamedTuple):
+    """Commands over a rollout of ``n`` steps, as arrays.
+
+    Attributes:
+      index: (n,) int, which of the stacked parameter sets drives step k.
+      kick: CPGState of (n, N) arrays, added to the state just before step k.
+    """
+
+    index: jax.Array
+    kick: CPGState
+
+
+class Trajectory(NamedTuple):
+    """A rollout: ``n + 1`` samples, the first being the initial state."""
+
+    t: jax.Array  # (n+1,) s
+    state: CPGState  # each (n+1, N)
+    theta: jax.Array  # (n+1, N) rad
+
+
+def rollout(
+    params: CPGParams,
+    init: CPGState,
+    dt,
+    n_steps: int,
+    *,
+    schedule: Schedule | None = None,
+    method: str = "euler",
+    model: str = "phase",
+) -> Trajectory:
+    """Integrate ``n_steps`` steps of ``dt``.
+
+    Without a schedule, ``params`` is one parameter set. With one, every leaf of
+    ``params`` has a leading axis K and ``schedule.index`` picks the set per step.
+    """
+    out = _model(model).output
+
+    def body(state, xs):
+        if schedule is None:
+            p = params
+        else:
+            k, kick = xs
+            p = jax.tree.map(lambda a: a[k], params)
+            state = jax.tree.map(jnp.add, state, kick)
+        new = step(p, state, dt, method, model)
+        return new, (new, out(new))
+
+    xs = None if schedule is None else (schedule.index, schedule.kick)
+    _, (states, theta) = jax.lax.scan(body, init, xs, length=n_steps)
+    states = jax.tree.map(lambda a0, a: jnp.concatenate([jnp.asarray(a0, a.dtype)[None], a]), init, states)
+    t = jnp.arange(n_steps + 1) * dt
+    theta = jnp.concatenate([out(jax.tree.map(lambda a: a[0], states))[None], theta])
+    return Trajectory(t=t, state=states, theta=theta)
+
+
+# --------------------------------------------------------------------------- host-side schedules
+
+
+@dataclasses.dataclass(frozen=True)
+class Switch:
+    """From ``time`` (s) on, the network runs with ``params`` (the state carries over)."""
+
+    time: float
+    params: CPGParams
+
+
+@dataclasses.dataclass(frozen=True)
+class Perturbation:
+    """At ``time`` (s), add ``delta[field]`` (arrays of N) to the state's fields."""
+
+    time: float
+    delta: Mapping[str, Sequence[float]]
+
+
+def _step_index(time: float, dt: float, n_steps: int, what: str) -> int:
+    if not np.isfinite(time) or time < 0:
+        raise ParamsError(f"{what} time must be a finite number of seconds >= 0, got {time}")
+    k = int(round(time / dt))
+    if k > n_steps:
+        raise ParamsError(f"{what} at t = {time:g} s is after the end of the run ({n_steps * dt:g} s)")
+    return k
+
+
+def build_schedule(
+    base: CPGParams,
+    n: int,
+    dt: float,
+    n_steps: int,
+    switches: Sequence[Switch] = (),
+    perturbations: Sequence[Perturbation] = (),
+) -> tuple[CPGParams, Schedule]:
+    """Turn switches and perturbations into stacked params and a :class:`Schedule`."""
+    switches = sorted(switches, key=lambda s: s.time)
+    sets = [base] + [s.params for s in switches]
+    stacked = jax.tree.map(lambda *a: np.stack([np.asarray(x, float) for x in a]), *sets)
+    index = np.zeros(n_steps, np.int32)
+    for i, s in enumerate(switches, start=1):
+        index[_step_index(s.time, dt, n_steps, "switch"):] = i
+    kick = {f: np.zeros((n_steps, n)) for f in CPGState._fields}
+    for p in perturbations:
+        k = _step_index(p.time, dt, n_steps, "perturbation")
+        for field, delta in p.delta.items():
+            if field not in kick:
+                raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(CPGState._fields)})")
+            delta = np.asarray(delta, float)
+            if delta.shape != (n,) or not np.all(np.isfinite(delta)):
+                raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers")
+            if k < n_steps:
+                kick[field][k] += delta
+    return stacked, Schedule(index=index, kick=CPGState(**kick))
+
+
+@functools.partial(jax.jit, static_argnames=("n_steps", "method", "model"))
+def _rollout_jit(params, init, dt, n_steps, schedule, method, model):
+    return rollout(params, init, dt, n_steps, schedule=schedule, method=method, model=model)
+
+
+def simulate(
+    config: CPGConfig,
+    seconds: float,
+    switches: Sequence[Switch] = (),
+    perturbations: Sequence[Perturbation] = (),
+    method: str = "euler",
+    model: str = "phase",
+) -> Trajectory:
+    """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on)."""
+    if not np.isfinite(seconds) or seconds <= 0:
+        raise ParamsError(f"seconds must be a positive finite number, got {seconds}")
+    n_steps = int(round(seconds / config.T))
+    if n_steps < 1:
+        raise ParamsError(f"seconds = {seconds:g} is shorter than one step (T = {config.T:g} s)")
+    integrate.get(method)
+    _model(model)
+    stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations)
+    traj = _rollout_jit(stacked, config.init, config.T, n_steps, schedule, method, model)
+    return jax.tree.map(np.asarray, traj)
