@@ -8,3 +8,8 @@ class InputError(ValueError):
 
 class ParamsError(InputError):
     """A params file or params object is malformed."""
+
+
+class ModelError(InputError):
+    """A robot model (MJCF) cannot be used as asked: a missing actuator, a CPG step that
+    is not a whole number of physics steps, a feature MJX cannot run."""

@@ -14,6 +14,8 @@ from cpgjax.errors import InputError
 COMMAND_MODULES = (
     "gait",
     "simulate",
+    "evaluate",
+    "grad",
 )
 
 EXIT_USAGE = 2

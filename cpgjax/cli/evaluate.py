@@ -1,0 +1,70 @@
+"""cpgjax evaluate: run a gait or params file on a robot in MJX physics and print metrics."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from cpgjax.cli.common import add_source, finite_float, positive_float
+
+
+def add_robot_args(p, seconds_help: str) -> None:
+    """Arguments evaluate and grad share, so both see exactly the same objective."""
+    from cpgjax import objectives, robots, sim
+
+    p.add_argument("--robot", default="hexapod3", help=f"registry robot (default hexapod3; {', '.join(robots.ROBOTS)})")
+    p.add_argument("--seconds", type=positive_float, required=True, help=seconds_help)
+    p.add_argument("--objective", default="forward", choices=tuple(objectives.OBJECTIVES),
+                   help="the objective reported as 'objective' (higher is better; default forward)")
+    p.add_argument("--starts", type=int, default=sim.DEFAULT_STARTS,
+                   help=f"starts averaged over, each a random phase of the cycle (default {sim.DEFAULT_STARTS})")
+    p.add_argument("--seed", type=int, default=0, help="fixes the starts (default 0)")
+    p.add_argument("--warmup", type=finite_float, default=sim.DEFAULT_WARMUP,
+                   help=f"CPG-only seconds before the physics starts (default {sim.DEFAULT_WARMUP:g})")
+    p.add_argument("--json", action="store_true", help="print one JSON line (the default)")
+
+
+def _push(text: str):
+    from cpgjax.errors import InputError
+    from cpgjax.sim import Push
+
+    try:
+        t, dur, fx, fy, fz = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--push must look like T,DURATION,FX,FY,FZ (s, s, N), got '{text}'") from None
+    return Push(t, dur, (fx, fy, fz))
+
+
+def add_parser(sub):
+    p = sub.add_parser("evaluate", help="run a gait or params file on a robot in MJX physics; print metrics")
+    add_source(p)
+    add_robot_args(p, "physics duration, s (after the warm-up)")
+    p.add_argument("--push", action="append", default=[], metavar="T,DUR,FX,FY,FZ",
+                   help="push the torso with a world-frame force (N) from T for DUR seconds (repeatable)")
+    p.add_argument("--perturb", action="append", default=[], metavar="T=JSON",
+                   help="add CPG state deltas at T seconds of the physics run, e.g. 1='{\"phi\": [1,0,0]}' (repeatable)")
+    return p
+
+
+def load_robot_source(args):
+    from cpgjax import params, robots
+
+    robot = robots.get_robot(args.robot)
+    config = robot.gait(args.gait) if args.gait is not None else params.load(args.params)
+    robot.check_config(config)
+    return robot, config
+
+
+def run(args) -> int:
+    from cpgjax import network, sim
+    from cpgjax.cli.simulate import _perturb
+
+    robot, config = load_robot_source(args)
+    result = sim.evaluate(
+        robot, config, args.seconds, seed=args.seed, objective=args.objective, n_starts=args.starts,
+        warmup=args.warmup, pushes=[_push(t) for t in args.push],
+        perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb],
+    )
+    result = {"robot": robot.name, "source": config.name or args.params, **result}
+    sys.stdout.write(json.dumps(result) + "\n")
+    return 0

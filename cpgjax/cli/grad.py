@@ -1,0 +1,34 @@
+"""cpgjax grad: the objective that ``cpgjax evaluate`` prints, and its gradient w.r.t.
+the CPG parameters (autodiff through MJX)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from cpgjax.cli.common import add_source
+from cpgjax.cli.evaluate import add_robot_args, load_robot_source
+
+FIELDS = ("omega", "w", "phi", "R", "X")
+
+
+def add_parser(sub):
+    p = sub.add_parser("grad", help="gradient of the evaluate objective w.r.t. omega, w, phi, R, X")
+    add_source(p)
+    add_robot_args(p, "physics duration, s (after the warm-up)")
+    return p
+
+
+def run(args) -> int:
+    from cpgjax import sim
+
+    robot, config = load_robot_source(args)
+    value, g = sim.grad(robot, config, args.seconds, seed=args.seed, objective=args.objective,
+                        n_starts=args.starts, warmup=args.warmup)
+    grads = {k: np.asarray(getattr(g, k), float).tolist() for k in FIELDS}
+    finite = all(np.all(np.isfinite(getattr(g, k))) for k in FIELDS)
+    out = {"robot": robot.name, "objective_name": args.objective, "objective": value, "grad": grads, "finite": bool(finite)}
+    sys.stdout.write(json.dumps(out) + "\n")
+    return 0

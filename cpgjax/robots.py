@@ -1,0 +1,137 @@
+"""The robot registry: which MJCF model, which actuator each oscillator drives and how.
+
+Joint names, signs, offsets and limits live here and nowhere else. A set-point
+``theta`` from oscillator i becomes the actuator's control
+
+    ctrl = clip(sign * theta + offset, lo, hi)
+
+where ``[lo, hi]`` is the actuator joint's range in the MJCF (intersected with the
+actuator's ctrlrange), unless the map names a tighter clamp.
+
+hexapod3 sign conventions (from the mechanism's geometry; the MJCF's joint axes are
+plain right-hand-rule axes, x forward, y left, z up):
+
+* ``left``, ``right``: a positive set-point swings that side's legs forward (feet
+  towards +x). The left legs stand at +y, so a forward swing is a negative rotation
+  about +z (sign -1); the right legs stand at -y (sign +1). This is the usual mirrored
+  servo mounting (or ``write(90 + theta)`` on one side and ``90 - theta`` on the other).
+* ``middle``: a positive set-point presses the left middle foot down, lifting the left
+  front and back feet, so the right front and back feet and the left middle foot carry
+  the robot. That is a negative roll about +x (sign -1).
+
+The seed does not state either convention. These are the ones under which the seed's
+forward row walks forward (its stance side sweeps backward while the other side is
+lifted); with the middle sign flipped, forward and backward swap, and with the two side
+signs equal, the walking rows turn in place and the turning rows walk. docs/sim.md
+holds the reasoning and the measured displacements.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Callable
+
+from cpgjax import gaits
+from cpgjax.errors import InputError, ModelError
+from cpgjax.params import CPGConfig
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def mjcf_path(filename: str) -> Path:
+    """Find a model file: ``mjcf/`` beside the package (a checkout or an editable
+    install), then ``cpgjax/mjcf/`` inside it (a wheel that ships the models)."""
+    for folder in (_PACKAGE.parent / "mjcf", _PACKAGE / "mjcf"):
+        path = folder / filename
+        if path.is_file():
+            return path
+    raise ModelError(f"model file '{filename}' not found in {_PACKAGE.parent / 'mjcf'} or {_PACKAGE / 'mjcf'}")
+
+
+@dataclasses.dataclass(frozen=True)
+class JointMap:
+    """How one oscillator drives one actuator.
+
+    Attributes:
+      oscillator: the oscillator's name (a params file's ``joints`` entry).
+      actuator: the MJCF actuator's name.
+      sign: +1 or -1, set-point direction to actuator direction.
+      offset: rad, added after the sign (the actuator's angle at set-point 0).
+      clamp: optional (lo, hi) rad; None takes the joint's range from the MJCF.
+    """
+
+    oscillator: str
+    actuator: str
+    sign: float = 1.0
+    offset: float = 0.0
+    clamp: tuple[float, float] | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Robot:
+    """A robot the simulator can run.
+
+    Attributes:
+      name: registry key.
+      mjcf: file name under ``mjcf/``.
+      joints: one :class:`JointMap` per oscillator, in network order.
+      torso: the body whose pose the objectives measure.
+      gaits: names of the built-in gaits.
+      gait_fn: name -> CPGConfig for those gaits.
+      fall_up_z: the torso counts as fallen when its up axis' z component drops below.
+      description: one line for people.
+    """
+
+    name: str
+    mjcf: str
+    joints: tuple[JointMap, ...]
+    torso: str
+    gaits: tuple[str, ...]
+    gait_fn: Callable[[str], CPGConfig]
+    fall_up_z: float = 0.5
+    description: str = ""
+
+    @property
+    def oscillators(self) -> tuple[str, ...]:
+        return tuple(j.oscillator for j in self.joints)
+
+    @property
+    def mjcf_path(self) -> Path:
+        return mjcf_path(self.mjcf)
+
+    def gait(self, name: str) -> CPGConfig:
+        if name not in self.gaits:
+            raise InputError(f"robot '{self.name}' has no gait '{name}' (choose from {', '.join(self.gaits)})")
+        return self.gait_fn(name)
+
+    def check_config(self, config: CPGConfig) -> None:
+        """A params file must name this robot's oscillators in this order."""
+        if tuple(config.joints) != self.oscillators:
+            raise InputError(
+                f"params joints {list(config.joints)} do not match robot '{self.name}' oscillators {list(self.oscillators)}"
+            )
+
+
+HEXAPOD3 = Robot(
+    name="hexapod3",
+    mjcf="hexapod3.xml",
+    joints=(
+        JointMap("middle", "middle", sign=-1.0),
+        JointMap("left", "left", sign=-1.0),
+        JointMap("right", "right", sign=1.0),
+    ),
+    torso="torso",
+    gaits=gaits.GAITS,
+    gait_fn=gaits.hexapod_gait,
+    description="the seed's 3-servo micro hexapod (Thingiverse thing:5156), SG90-class servos",
+)
+
+ROBOTS: dict[str, Robot] = {HEXAPOD3.name: HEXAPOD3}
+
+
+def get_robot(name: str) -> Robot:
+    try:
+        return ROBOTS[name]
+    except KeyError:
+        raise InputError(f"unknown robot '{name}' (choose from {', '.join(ROBOTS)})") from None

@@ -1,0 +1,588 @@
+"""The CPG inside MuJoCo MJX physics: one ``lax.scan`` over CPG steps of ``T`` seconds,
+each running ``T / timestep`` physics substeps.
+
+Everything traced is an explicit argument (CPG params and state, the MJX model and
+data, the event arrays), so callers can jit, vmap and grad over parameters, initial
+conditions and model fields (friction, masses: pass a batched ``mjx.Model`` with
+``in_axes``). What is static lives in a :class:`Plant`, built once per robot.
+
+The evaluation protocol (what ``cpgjax evaluate`` prints and ``cpgjax grad``
+differentiates, see docs/sim.md):
+
+1. the CPG runs alone from the config's initial state for ``warmup`` seconds
+   (default 5 s), so that amplitudes have ramped up and phases have locked: the
+   objective measures the gait, not the seed's 0-to-R amplitude ramp;
+2. ``n_starts`` starts each add a common phase shift (uniform in [0, 2 pi), from
+   ``seed``) to all oscillators, i.e. start the robot at a random point of its cycle;
+3. the robot is placed with its joints at the first set-points and its lowest foot
+   on the floor, and CPG + physics run for ``seconds``;
+4. metrics are averaged over the starts; the objective is a named metric, higher is
+   better (:data:`cpgjax.objectives.OBJECTIVES`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from typing import NamedTuple, Sequence
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from cpgjax import network, objectives
+from cpgjax.errors import InputError, ModelError
+from cpgjax.params import CPGConfig, CPGParams, CPGState
+from cpgjax.robots import Robot
+
+DEFAULT_WARMUP = 5.0  # s
+DEFAULT_STARTS = 16
+DEFAULT_T = 0.01  # s, the seed's CPG step
+
+
+def _mjx():
+    # Imported lazily: importing MJX prints a warning about Warp and costs a second.
+    from mujoco import mjx
+
+    return mjx
+
+
+# --------------------------------------------------------------------------- the plant
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Plant:
+    """A robot's model, compiled for MJX, with its oscillator-to-actuator map resolved.
+
+    Hashes by identity, so it can be a static argument of jitted functions.
+
+    Attributes:
+      robot: the registry entry.
+      mj_model: the MuJoCo C model.
+      mjx_model: the same on the JAX device.
+      T: CPG step, s.
+      substeps: physics steps per CPG step.
+      actuators: actuator ids, one per oscillator.
+      qadr: qpos address of each actuator's joint.
+      sign, offset, lo, hi: (N,) the map ``clip(sign * theta + offset, lo, hi)``.
+      links: joint equalities ``q[a] = c0 + c1 * q[b]`` as (a, b, c0, c1), used to
+        place coupled joints consistently at the start.
+      root_qadr: qpos address of the torso's free joint.
+      foot_geoms: geoms that touch the floor (from the contact pairs), for placing the
+        robot on it.
+      mass: total mass, kg.
+    """
+
+    robot: Robot
+    mj_model: mujoco.MjModel
+    mjx_model: object
+    T: float
+    substeps: int
+    actuators: np.ndarray
+    qadr: np.ndarray
+    sign: np.ndarray
+    offset: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    links: tuple[tuple[int, int, float, float], ...]
+    root_qadr: int
+    torso: int
+    foot_geoms: np.ndarray
+    mass: float
+
+    @property
+    def timestep(self) -> float:
+        return float(self.mj_model.opt.timestep)
+
+    def steps(self, seconds: float) -> int:
+        """CPG steps in ``seconds``. Raises InputError if that is not whole."""
+        return _whole_steps(seconds, self.T, "seconds")
+
+
+def _whole_steps(seconds: float, T: float, what: str) -> int:
+    if not math.isfinite(seconds) or seconds < 0:
+        raise InputError(f"{what} must be a finite number of seconds >= 0, got {seconds}")
+    n = int(round(seconds / T))
+    if abs(n * T - seconds) > 1e-9 * max(1.0, seconds):
+        raise InputError(f"{what} = {seconds:g} s is not a whole number of CPG steps (T = {T:g} s)")
+    return n
+
+
+def _name(m: mujoco.MjModel, objtype, i: int) -> str:
+    return mujoco.mj_id2name(m, objtype, i) or f"#{i}"
+
+
+def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, source: str | None = None) -> Plant:
+    """Resolve ``robot``'s map against a MuJoCo model and put the model on the device.
+
+    Raises:
+      ModelError: an actuator the map names is missing (the message lists those the
+        model has), ``T`` is not a whole number of physics steps, or MJX cannot run
+        the model.
+    """
+    source = source or robot.mjcf
+    dt = float(m.opt.timestep)
+    substeps = int(round(T / dt))
+    if substeps < 1 or abs(substeps * dt - T) > 1e-9:
+        raise ModelError(
+            f"{source}: CPG period T = {T:g} s is not a whole number of physics steps (timestep = {dt:g} s)"
+        )
+    have = [_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
+    ids, qadr, lo, hi = [], [], [], []
+    for jm in robot.joints:
+        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, jm.actuator)
+        if a < 0:
+            raise ModelError(
+                f"{source}: no actuator '{jm.actuator}' for oscillator '{jm.oscillator}' (the model has: {', '.join(have) or 'none'})"
+            )
+        if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
+            raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
+        j = int(m.actuator_trnid[a, 0])
+        rng = m.jnt_range[j] if m.jnt_limited[j] else np.array([-np.inf, np.inf])
+        if m.actuator_ctrllimited[a]:
+            rng = np.array([max(rng[0], m.actuator_ctrlrange[a, 0]), min(rng[1], m.actuator_ctrlrange[a, 1])])
+        if jm.clamp is not None:
+            rng = np.array([max(rng[0], jm.clamp[0]), min(rng[1], jm.clamp[1])])
+        ids.append(a)
+        qadr.append(int(m.jnt_qposadr[j]))
+        lo.append(rng[0])
+        hi.append(rng[1])
+    links = []
+    for e in range(m.neq):
+        if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and m.eq_obj2id[e] >= 0:
+            c = m.eq_data[e]
+            links.append((int(m.jnt_qposadr[m.eq_obj1id[e]]), int(m.jnt_qposadr[m.eq_obj2id[e]]), float(c[0]), float(c[1])))
+    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, robot.torso)
+    if torso < 0:
+        raise ModelError(f"{source}: no body '{robot.torso}' (the torso the objectives measure)")
+    free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and m.jnt_bodyid[j] == torso]
+    if not free:
+        raise ModelError(f"{source}: body '{robot.torso}' has no free joint")
+    feet = sorted({int(g) for pair in zip(m.pair_geom1, m.pair_geom2) for g in pair if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE})
+    if not feet:
+        raise ModelError(f"{source}: no <contact><pair> with the floor: list the foot-floor pairs explicitly")
+    try:
+        mx = _mjx().put_model(m)
+    except (NotImplementedError, ValueError, TypeError) as err:
+        raise ModelError(f"{source}: MJX cannot run this model: {' '.join(str(err).split())}") from None
+    return Plant(
+        robot=robot,
+        mj_model=m,
+        mjx_model=mx,
+        T=float(T),
+        substeps=substeps,
+        actuators=np.array(ids),
+        qadr=np.array(qadr),
+        sign=np.array([jm.sign for jm in robot.joints], float),
+        offset=np.array([jm.offset for jm in robot.joints], float),
+        lo=np.array(lo, float),
+        hi=np.array(hi, float),
+        links=tuple(links),
+        root_qadr=int(m.jnt_qposadr[free[0]]),
+        torso=torso,
+        foot_geoms=np.array(feet),
+        mass=float(m.body_subtreemass[torso]),
+    )
+
+
+def load_model(path) -> mujoco.MjModel:
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as err:
+        raise ModelError(f"{path}: {' '.join(str(err).split())}") from None
+
+
+@functools.lru_cache(maxsize=8)
+def load_plant(robot: Robot, T: float = DEFAULT_T) -> Plant:
+    """The registry robot's plant (cached: one per robot and T per process)."""
+    return plant_from_model(robot, load_model(robot.mjcf_path), T)
+
+
+def check_differentiable(plant: Plant) -> None:
+    """Reverse mode cannot pass the constraint solver's while loop (docs/sim.md)."""
+    it = int(plant.mj_model.opt.iterations)
+    if it != 1:
+        raise ModelError(f"{plant.robot.mjcf}: gradients need <option iterations=\"1\"/>, the model has iterations={it}")
+
+
+# --------------------------------------------------------------------------- one rollout
+
+
+class Events(NamedTuple):
+    """Things that happen during a rollout of ``n`` CPG steps, as arrays.
+
+    Attributes:
+      kick: CPGState of (n, N): added to the CPG state just before step k.
+      push: (n, 6): force (N) and torque (N m), world frame, on the torso during step k.
+    """
+
+    kick: CPGState
+    push: jax.Array
+
+
+class SimOut(NamedTuple):
+    """What a rollout of n CPG steps recorded (index 0 is the start).
+
+    Attributes:
+      pos: (n+1, 3) torso position, m.
+      heading: (n+1,) torso yaw, rad (wrapped; objectives unwrap it).
+      up_z: (n+1,) z component of the torso's up axis (1 upright, < 0 upside down).
+      power: (n,) actuator mechanical power |torque x speed|, W, mean over substeps.
+      theta: (n, N) CPG set-points, rad.
+      ctrl: (n, N) actuator controls after sign, offset and clamp, rad.
+    """
+
+    pos: jax.Array
+    heading: jax.Array
+    up_z: jax.Array
+    power: jax.Array
+    theta: jax.Array
+    ctrl: jax.Array
+
+
+def controls(plant: Plant, theta):
+    """Oscillator set-points -> actuator controls (sign, offset, clamp to the joint range)."""
+    return jnp.clip(plant.sign * theta + plant.offset, plant.lo, plant.hi)
+
+
+def _pose(plant: Plant, qpos):
+    r = plant.root_qadr
+    pos = qpos[r : r + 3]
+    w, x, y, z = qpos[r + 3], qpos[r + 4], qpos[r + 5], qpos[r + 6]
+    heading = jnp.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    up_z = 1 - 2 * (x * x + y * y)
+    return pos, heading, up_z
+
+
+def initial_data(plant: Plant, theta0, model=None, floor_z: float = 0.0):
+    """Physics state at rest: joints at ``controls(theta0)``, torso level with its
+    lowest foot on the floor (so no start with a foot under it)."""
+    mjx = _mjx()
+    model = plant.mjx_model if model is None else model
+    ctrl = controls(plant, theta0)
+    q = jnp.asarray(plant.mj_model.qpos0, ctrl.dtype)
+    r = plant.root_qadr
+    q = q.at[r : r + 3].set(jnp.asarray(plant.mj_model.body_pos[plant.torso], ctrl.dtype))
+    q = q.at[plant.qadr].set(ctrl)
+    for a, b, c0, c1 in plant.links:
+        q = q.at[a].set(c0 + c1 * q[b])
+    data = mjx.make_data(plant.mjx_model).replace(qpos=q, ctrl=ctrl)
+    data = mjx.kinematics(model, data)
+    feet = plant.foot_geoms
+    lowest = jnp.min(data.geom_xpos[feet, 2] - model.geom_size[feet, 0])
+    q = q.at[r + 2].add(floor_z - lowest)
+    return mjx.kinematics(model, data.replace(qpos=q))
+
+
+def rollout(
+    plant: Plant,
+    params: CPGParams,
+    cpg: CPGState,
+    data,
+    n_steps: int,
+    events: Events | None = None,
+    model=None,
+    *,
+    remat: bool = True,
+    chunk: int | None = None,
+    truncate: bool = False,
+):
+    """Run CPG and physics together for ``n_steps`` CPG steps.
+
+    Each step: add the event kick to the CPG state, take one Euler CPG step (the
+    seed's order: the set-point sent is the updated state's output), map it to the
+    actuators, apply the push, run ``plant.substeps`` physics steps.
+
+    Args:
+      plant: from :func:`load_plant`.
+      params: CPG parameters (traced).
+      cpg: CPG state at the start.
+      data: mjx.Data at the start (e.g. :func:`initial_data`).
+      n_steps: number of CPG steps (static).
+      events: optional kicks and pushes, arrays of n_steps.
+      model: an mjx.Model to use instead of the plant's (e.g. one with randomised
+        friction or masses, vmapped).
+      remat: checkpoint each CPG step so reverse mode stores only the carry per step,
+        not every intermediate of the physics (memory grows as steps x carry).
+      chunk: split the scan into chunks of this many steps, each checkpointed as a
+        whole: reverse mode then stores one carry per chunk plus one chunk's steps.
+      truncate: with ``chunk``, stop gradients through the physics state at chunk
+        boundaries (truncated backpropagation, measured in docs/sim.md; off by default).
+
+    Returns:
+      (final CPG state, final mjx.Data, :class:`SimOut`).
+    """
+    mjx = _mjx()
+    model = plant.mjx_model if model is None else model
+    T = plant.T
+
+    def physics(d, _):
+        d = mjx.step(model, d)
+        return d, jnp.sum(jnp.abs(d.qfrc_actuator * d.qvel))
+
+    def body(carry, xs):
+        state, d = carry
+        if events is not None:
+            kick, push = xs
+            state = jax.tree.map(jnp.add, state, kick)
+            d = d.replace(xfrc_applied=d.xfrc_applied.at[plant.torso].set(push))
+        state = network.step(params, state, T)
+        theta = network.output(state)
+        ctrl = controls(plant, theta)
+        d = d.replace(ctrl=ctrl)
+        d, p = jax.lax.scan(physics, d, None, length=plant.substeps)
+        pos, heading, up_z = _pose(plant, d.qpos)
+        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl)
+
+    if remat:
+        body = jax.checkpoint(body)
+    xs = None if events is None else (events.kick, events.push)
+    if chunk is None or chunk >= n_steps:
+        (state, d), ys = jax.lax.scan(body, (cpg, data), xs, length=n_steps)
+    else:
+        if n_steps % chunk:
+            raise InputError(f"chunk = {chunk} must divide the rollout's {n_steps} steps")
+        n_chunks = n_steps // chunk
+
+        @jax.checkpoint
+        def outer(carry, xs_c):
+            if truncate:
+                carry = (carry[0], jax.lax.stop_gradient(carry[1]))
+            return jax.lax.scan(body, carry, xs_c, length=chunk)
+
+        xs_c = None if xs is None else jax.tree.map(lambda a: a.reshape((n_chunks, chunk) + a.shape[1:]), xs)
+        (state, d), ys = jax.lax.scan(outer, (cpg, data), xs_c, length=n_chunks)
+        ys = jax.tree.map(lambda a: a.reshape((n_steps,) + a.shape[2:]), ys)
+    pos0, heading0, up0 = _pose(plant, data.qpos)
+    pos, heading, up_z, power, theta, ctrl = ys
+    out = SimOut(
+        pos=jnp.concatenate([pos0[None], pos]),
+        heading=jnp.concatenate([heading0[None], heading]),
+        up_z=jnp.concatenate([up0[None], up_z]),
+        power=power,
+        theta=theta,
+        ctrl=ctrl,
+    )
+    return state, d, out
+
+
+def warm_up(params: CPGParams, init: CPGState, T: float, n_steps: int) -> CPGState:
+    """The CPG alone (no physics) for ``n_steps`` steps; returns the final state."""
+    if n_steps == 0:
+        return init
+
+    def body(s, _):
+        return network.step(params, s, T), None
+
+    state, _ = jax.lax.scan(body, init, None, length=n_steps)
+    return state
+
+
+def phase_shifts(seed: int, n_starts: int, dtype=jnp.float32):
+    """The common phase shift of each start, rad (fixed by ``seed``)."""
+    return jax.random.uniform(jax.random.PRNGKey(seed), (n_starts,), dtype, 0.0, 2 * jnp.pi)
+
+
+def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps: int, n_warm: int,
+               events: Events | None = None, model=None, **rollout_kw) -> SimOut:
+    """The evaluation protocol's rollouts, one per phase shift; SimOut leaves get a
+    leading axis of len(shifts)."""
+
+    def one(shift):
+        state = warm_up(params, init, plant.T, n_warm)
+        state = state._replace(phi=state.phi + shift)
+        data = initial_data(plant, network.output(state), model)
+        return rollout(plant, params, state, data, n_steps, events, model, **rollout_kw)[2]
+
+    return jax.vmap(one)(shifts)
+
+
+def batch_metrics(plant: Plant, outs: SimOut) -> dict:
+    """Per-start metrics (arrays of n_starts)."""
+    return jax.vmap(lambda o: objectives.metrics(o, plant.mass, plant.T, plant.robot.fall_up_z))(outs)
+
+
+def _check_objective(objective: str) -> None:
+    if objective not in objectives.OBJECTIVES:
+        raise InputError(f"unknown objective '{objective}' (choose from {', '.join(objectives.OBJECTIVES)})")
+
+
+def _as_params(params: CPGParams, dtype) -> CPGParams:
+    return CPGParams(*(jnp.asarray(a, dtype) for a in params))
+
+
+def default_init(robot: Robot, objective: str) -> CPGState:
+    """Initial CPG state for an objective when none is given: the robot's gait of the
+    same name (forward, backward, cw, ccw), i.e. phases on its locked pattern."""
+    gait = {"forward": "forward", "backward": "backward", "turn_cw": "cw", "turn_ccw": "ccw"}[objective]
+    return robot.gait(gait).init
+
+
+def make_objective(
+    robot: Robot,
+    seconds: float,
+    objective: str = "forward",
+    n_starts: int = DEFAULT_STARTS,
+    seed: int = 0,
+    *,
+    init: CPGState | None = None,
+    warmup: float = DEFAULT_WARMUP,
+    T: float = DEFAULT_T,
+    remat: bool = True,
+    chunk: int | None = None,
+    truncate: bool = False,
+    dtype=jnp.float32,
+):
+    """``f(params) -> scalar``: the mean over ``n_starts`` starts of the named objective
+    (higher is better). Pure; jit, vmap and grad it.
+
+    Args:
+      robot: a registry robot.
+      seconds: physics horizon, s (a whole number of CPG steps).
+      objective: a key of :data:`cpgjax.objectives.OBJECTIVES`.
+      n_starts: starts averaged over (each a phase shift from ``seed``).
+      seed: fixes the starts.
+      init: CPG state the warm-up starts from; default the robot gait that matches the
+        objective (phases matter: the seed's couplings lock phases in tens of seconds).
+      warmup: CPG-only seconds before the physics starts.
+      T: CPG step, s.
+      remat, chunk, truncate: see :func:`rollout`.
+      dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
+
+    Returns:
+      ``f`` with attributes ``physics_steps`` (simulator steps per call), ``plant``.
+    """
+    _check_objective(objective)
+    plant = load_plant(robot, T)
+    n_steps = plant.steps(seconds)
+    if n_steps < 1:
+        raise InputError(f"seconds must be at least one CPG step ({T:g} s), got {seconds:g}")
+    if n_starts < 1:
+        raise InputError(f"n_starts must be >= 1, got {n_starts}")
+    n_warm = _whole_steps(warmup, T, "warmup")
+    init = default_init(robot, objective) if init is None else init
+    init = CPGState(*(jnp.asarray(a, dtype) for a in init))
+    shifts = phase_shifts(seed, n_starts, dtype)
+    pick = objectives.OBJECTIVES[objective]
+
+    def f(params: CPGParams):
+        outs = run_starts(plant, _as_params(params, dtype), init, shifts, n_steps, n_warm,
+                          remat=remat, chunk=chunk, truncate=truncate)
+        m = batch_metrics(plant, outs)
+        return jnp.mean(pick(m))
+
+    f.physics_steps = n_starts * n_steps * plant.substeps
+    f.plant = plant
+    return f
+
+
+# --------------------------------------------------------------------------- evaluate
+
+
+class Push(NamedTuple):
+    """A push on the torso: ``force`` (N, world x y z) from ``time`` for ``duration`` s."""
+
+    time: float
+    duration: float
+    force: Sequence[float]
+
+
+def build_events(plant: Plant, n_steps: int, pushes: Sequence[Push] = (),
+                 perturbations: Sequence[network.Perturbation] = ()) -> Events | None:
+    """Host-side: pushes and CPG state perturbations as :class:`Events` arrays (None if
+    there are none, which keeps the rollout's compiled program the event-free one)."""
+    if not pushes and not perturbations:
+        return None
+    n = len(plant.robot.joints)
+    _, sched = network.build_schedule(
+        CPGParams(*(np.zeros(s) for s in [(n,), (n, n), (n, n), (n,), (n,), (), ()])),
+        n, plant.T, n_steps, (), perturbations)
+    push = np.zeros((n_steps, 6))
+    for p in pushes:
+        force = np.asarray(p.force, float)
+        if force.shape != (3,) or not np.all(np.isfinite(force)):
+            raise InputError("push force must be 3 finite numbers (N, world x y z)")
+        if not (math.isfinite(p.time) and math.isfinite(p.duration)) or p.time < 0 or p.duration <= 0:
+            raise InputError(f"push time must be >= 0 and duration > 0 s, got {p.time:g}, {p.duration:g}")
+        k0 = int(round(p.time / plant.T))
+        k1 = max(k0 + 1, int(round((p.time + p.duration) / plant.T)))
+        if k0 >= n_steps:
+            raise InputError(f"push at t = {p.time:g} s is after the end of the run ({n_steps * plant.T:g} s)")
+        push[k0:k1, :3] += force
+    return Events(kick=sched.kick, push=push)
+
+
+@functools.partial(jax.jit, static_argnames=("plant", "n_steps", "n_warm", "objective"))
+def _evaluate_jit(plant, params, init, shifts, events, n_steps, n_warm, objective):
+    outs = run_starts(plant, params, init, shifts, n_steps, n_warm, events, remat=False)
+    m = batch_metrics(plant, outs)
+    mean = {k: jnp.mean(v.astype(shifts.dtype)) for k, v in m.items()}
+    mean["objective"] = objectives.OBJECTIVES[objective](mean)
+    return mean, m, outs
+
+
+def evaluate(
+    robot: Robot,
+    config: CPGConfig,
+    seconds: float,
+    seed: int = 0,
+    objective: str = "forward",
+    n_starts: int = DEFAULT_STARTS,
+    warmup: float = DEFAULT_WARMUP,
+    pushes: Sequence[Push] = (),
+    perturbations: Sequence[network.Perturbation] = (),
+    return_outputs: bool = False,
+) -> dict:
+    """Run the evaluation protocol for a params file and return its metrics.
+
+    ``objective`` is exactly what ``make_objective(robot, seconds, objective, n_starts,
+    seed, init=config.init, warmup=warmup)(config.params)`` returns (without events).
+
+    Returns:
+      dict with forward_m, lateral_m, yaw_rad, energy_j, cost_of_transport (means over
+      starts), fell (any start fell), fell_fraction, objective, objective_name,
+      physics_steps (simulator steps this evaluation took), n_starts, seconds, seed;
+      with ``return_outputs`` also ``outputs`` (SimOut of numpy arrays, one per start).
+    """
+    _check_objective(objective)
+    robot.check_config(config)
+    plant = load_plant(robot, float(config.T))
+    n_steps = plant.steps(seconds)
+    if n_steps < 1:
+        raise InputError(f"seconds must be at least one CPG step ({config.T:g} s), got {seconds:g}")
+    if n_starts < 1:
+        raise InputError(f"n_starts must be >= 1, got {n_starts}")
+    n_warm = _whole_steps(warmup, plant.T, "warmup")
+    events = build_events(plant, n_steps, pushes, perturbations)
+    dtype = jnp.float32 if not jax.config.jax_enable_x64 else jnp.float64
+    params = _as_params(config.params, dtype)
+    init = CPGState(*(jnp.asarray(a, dtype) for a in config.init))
+    if events is not None:
+        events = jax.tree.map(lambda a: jnp.asarray(a, dtype), events)
+    mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm, objective)
+    result = {k: float(v) for k, v in mean.items()}
+    result["fell_fraction"] = result.pop("fell")
+    result["fell"] = bool(np.any(np.asarray(per["fell"])))
+    result.update(objective_name=objective, physics_steps=int(n_starts * n_steps * plant.substeps),
+                  n_starts=n_starts, seconds=float(seconds), seed=int(seed))
+    if not all(np.isfinite(v) for k, v in result.items() if isinstance(v, float)):
+        result["nan"] = True
+    if return_outputs:
+        result["outputs"] = jax.tree.map(np.asarray, outs)
+    return result
+
+
+def grad(robot: Robot, config: CPGConfig, seconds: float, seed: int = 0, objective: str = "forward",
+         n_starts: int = DEFAULT_STARTS, warmup: float = DEFAULT_WARMUP) -> tuple[float, CPGParams]:
+    """The objective :func:`evaluate` reports and its gradient w.r.t. the CPG params."""
+    robot.check_config(config)
+    f = make_objective(robot, seconds, objective, n_starts, seed, init=config.init, warmup=warmup, T=float(config.T))
+    check_differentiable(f.plant)
+    value, g = _value_and_grad(f)(jax.tree.map(jnp.asarray, config.params))
+    return float(value), jax.tree.map(np.asarray, g)
+
+
+def _value_and_grad(f):
+    return jax.jit(jax.value_and_grad(f))
