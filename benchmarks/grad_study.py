@@ -34,9 +34,10 @@ def main(argv=None):
     ap.add_argument("--x64", action="store_true")
     ap.add_argument("--solref", type=float, nargs="*", default=[0.03])
     ap.add_argument("--h", type=float, nargs="*", default=[0.01, 0.03, 0.1])
+    ap.add_argument("--warmup", type=float, default=5.0)
     ap.add_argument("--chunk", type=int, default=None)
     ap.add_argument("--truncate", action="store_true")
-    ap.add_argument("--points", default="fwd,fwd_slow,fwd_perturbed")
+    ap.add_argument("--points", default="fwd,p1,p2,p3")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "grad_study.json"))
     a = ap.parse_args(argv)
     if a.x64:
@@ -47,7 +48,7 @@ def main(argv=None):
     robot = robots.get_robot("hexapod3")
     plant = sim.load_plant(robot)
     n_steps = plant.steps(a.seconds)
-    n_warm = plant.steps(sim.DEFAULT_WARMUP)
+    n_warm = plant.steps(a.warmup)
     shifts = sim.phase_shifts(0, a.starts, dtype)
     base_cfg = robot.gait("forward")
     init = sim.CPGState(*(jnp.asarray(x, dtype) for x in base_cfg.init))
@@ -65,12 +66,12 @@ def main(argv=None):
     pts = {}
     p0 = sim._as_params(base_cfg.params, dtype)
     pts["fwd"] = p0
-    pts["fwd_slow"] = p0._replace(omega=p0.omega * 0.75)
-    pts["fwd_perturbed"] = p0._replace(
-        omega=p0.omega + jnp.asarray(rng.normal(0, 0.5, 3), dtype),
-        w=p0.w + jnp.asarray(np.abs(rng.normal(0, 0.2, (3, 3))), dtype),
-        phi=p0.phi + jnp.asarray(rng.normal(0, 0.3, (3, 3)), dtype),
-    )
+    for i in range(1, 4):
+        pts[f"p{i}"] = p0._replace(
+            omega=p0.omega * (0.75 + 0.1 * i) + jnp.asarray(rng.normal(0, 0.5, 3), dtype),
+            w=p0.w + jnp.asarray(np.abs(rng.normal(0, 0.2, (3, 3))), dtype),
+            phi=p0.phi + jnp.asarray(rng.normal(0, 0.3, (3, 3)), dtype),
+        )
     dirs = {g: rng.normal(size=np.shape(getattr(p0, g))) for g in GROUPS}
     records = []
     for solref in a.solref:
@@ -89,13 +90,13 @@ def main(argv=None):
                     for h in a.h:
                         for s in (+1, -1):
                             batch.append(p._replace(**{grp: getattr(p, grp) + jnp.asarray(s * h * d, dtype)}))
-                        meta.append((grp, kind, h, float(np.dot(gg, d))))
+                        meta.append((grp, kind, h, float(np.sum(gg * d))))
             stacked = jax.tree.map(lambda *x: jnp.stack(x), *batch)
             t0 = time.time()
             vals = np.asarray(fwd(stacked, model), float)
             t_fd = time.time() - t0
             rec = {"variant": {"seconds": a.seconds, "starts": a.starts, "x64": a.x64, "solref": solref,
-                               "chunk": a.chunk, "truncate": a.truncate},
+                               "chunk": a.chunk, "truncate": a.truncate, "warmup": a.warmup},
                    "point": name, "objective": float(value), "grad_finite": bool(all(np.all(np.isfinite(x)) for x in g)),
                    "grad_norm": {grp: float(np.linalg.norm(getattr(g, grp))) for grp in GROUPS},
                    "ratios": {}, "t_grad_s": round(t_grad, 1), "t_fd_s": round(t_fd, 1)}

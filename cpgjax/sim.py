@@ -12,8 +12,10 @@ differentiates, see docs/sim.md):
 1. the CPG runs alone from the config's initial state for ``warmup`` seconds
    (default 5 s), so that amplitudes have ramped up and phases have locked: the
    objective measures the gait, not the seed's 0-to-R amplitude ramp;
-2. ``n_starts`` starts each add a common phase shift (uniform in [0, 2 pi), from
-   ``seed``) to all oscillators, i.e. start the robot at a random point of its cycle;
+2. ``n_starts`` starts each shift all phases so that the first oscillator's phase is
+   the start's cycle phase (stratified over [0, 2 pi), jittered by ``seed``): the
+   robot starts at evenly spread points of its cycle, with the locked phase
+   differences kept;
 3. the robot is placed with its joints at the first set-points and its lowest foot
    on the floor, and CPG + physics run for ``seconds``;
 4. metrics are averaged over the starts; the objective is a named metric, higher is
@@ -163,8 +165,12 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
     feet = sorted({int(g) for pair in zip(m.pair_geom1, m.pair_geom2) for g in pair if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE})
     if not feet:
         raise ModelError(f"{source}: no <contact><pair> with the floor: list the foot-floor pairs explicitly")
+    mjx = _mjx()
     try:
-        mx = _mjx().put_model(m)
+        mx = mjx.put_model(m)
+        # Tracing one step (no compile) surfaces what MJX only rejects inside step,
+        # e.g. fluid drag with the implicitfast integrator.
+        jax.eval_shape(mjx.step, mx, mjx.make_data(mx))
     except (NotImplementedError, ValueError, TypeError) as err:
         raise ModelError(f"{source}: MJX cannot run this model: {' '.join(str(err).split())}") from None
     return Plant(
@@ -381,8 +387,11 @@ def warm_up(params: CPGParams, init: CPGState, T: float, n_steps: int) -> CPGSta
 
 
 def phase_shifts(seed: int, n_starts: int, dtype=jnp.float32):
-    """The common phase shift of each start, rad (fixed by ``seed``)."""
-    return jax.random.uniform(jax.random.PRNGKey(seed), (n_starts,), dtype, 0.0, 2 * jnp.pi)
+    """The cycle phase each start begins at, rad: stratified over [0, 2 pi) (one in each
+    of n_starts equal bins, jittered within it by ``seed``), so the mean over starts of
+    a periodic function of the start phase is close to its cycle average."""
+    u = jax.random.uniform(jax.random.PRNGKey(seed), (n_starts,), dtype)
+    return (jnp.arange(n_starts, dtype=dtype) + u) * (2 * jnp.pi / n_starts)
 
 
 def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps: int, n_warm: int,
@@ -390,9 +399,14 @@ def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps:
     """The evaluation protocol's rollouts, one per phase shift; SimOut leaves get a
     leading axis of len(shifts)."""
 
+    warm = warm_up(params, init, plant.T, n_warm)
+
     def one(shift):
-        state = warm_up(params, init, plant.T, n_warm)
-        state = state._replace(phi=state.phi + shift)
+        state = warm
+        # Re-reference the phases so the first oscillator starts at ``shift``: where in
+        # its cycle a start begins then does not depend on omega through the warm-up
+        # (which would add a spurious, noisy term to d objective / d omega).
+        state = state._replace(phi=state.phi - state.phi[0] + shift)
         data = initial_data(plant, network.output(state), model)
         return rollout(plant, params, state, data, n_steps, events, model, **rollout_kw)[2]
 

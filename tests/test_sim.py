@@ -1,0 +1,260 @@
+"""The hexapod model and the CPG inside MJX: gaits walk as named, the model is stable,
+MJX agrees with MuJoCo C, bad models fail clearly. Gradients: tests/test_sim_grad.py.
+
+Compiles are shared: the four gaits run as one vmapped program (module fixture)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from cpgjax import gaits, network, robots, sim
+from cpgjax.errors import InputError, ModelError
+from cpgjax.params import CPGState
+
+from conftest import ROOT
+
+ROBOT = robots.get_robot("hexapod3")
+WALK_GAITS = ("forward", "backward", "cw", "ccw")
+SECONDS = 5.0
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return sim.load_plant(ROBOT)
+
+
+@pytest.fixture(scope="module")
+def gait_runs(plant):
+    """Each of the four gaits from rest (no warm-up: amplitudes ramp up from 0 as on the
+    seed's robot), 2 starts each, 5 s, in one compiled program."""
+    n_steps = plant.steps(SECONDS)
+    configs = [ROBOT.gait(g) for g in WALK_GAITS]
+    params = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]), *[c.params for c in configs])
+    init = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]), *[c.init for c in configs])
+    shifts = sim.phase_shifts(0, 2)
+
+    @jax.jit
+    def run(params, init):
+        def one_gait(p, s0):
+            def one_start(shift):
+                s = s0._replace(phi=s0.phi + shift)
+                d0 = sim.initial_data(plant, network.output(s))
+                _, _, out = sim.rollout(plant, p, s, d0, n_steps, remat=False)
+                return d0.qpos, out
+
+            return jax.vmap(one_start)(shifts)
+
+        qpos0, outs = jax.vmap(one_gait)(params, init)
+        return qpos0, outs, jax.vmap(lambda o: sim.batch_metrics(plant, o))(outs)
+
+    qpos0, outs, metrics = run(params, init)
+    return {g: (np.asarray(qpos0[i]), jax.tree.map(lambda a: np.asarray(a[i]), outs),
+                {k: np.asarray(v[i]) for k, v in metrics.items()}) for i, g in enumerate(WALK_GAITS)}
+
+
+# --------------------------------------------------------------------------- gaits
+
+
+@pytest.mark.parametrize("gait", WALK_GAITS)
+def test_gait_moves_as_named(gait_runs, gait):
+    _, _, m = gait_runs[gait]
+    fwd, yaw = m["forward_m"], m["yaw_rad"]
+    assert not np.any(m["fell"])
+    if gait == "forward":
+        assert np.all(fwd > 0.05), fwd  # > 1 cm/s averaged over the ramp-up
+        assert np.all(np.abs(yaw) < 0.5), yaw
+    elif gait == "backward":
+        assert np.all(fwd < -0.05), fwd
+        assert np.all(np.abs(yaw) < 0.5), yaw
+    elif gait == "cw":
+        assert np.all(yaw < -0.5), yaw
+        assert np.all(np.abs(fwd) < 0.03), fwd
+    else:
+        assert np.all(yaw > 0.5), yaw
+        assert np.all(np.abs(fwd) < 0.03), fwd
+
+
+def test_controls_follow_the_registry_map(gait_runs, plant):
+    _, out, _ = gait_runs["forward"]
+    expect = np.clip(plant.sign * out.theta + plant.offset, plant.lo, plant.hi)
+    np.testing.assert_allclose(out.ctrl, expect, atol=1e-6)
+    assert plant.sign.tolist() == [-1.0, -1.0, 1.0]
+    np.testing.assert_allclose(plant.hi, np.radians([30, 60, 60]), atol=1e-4)
+
+
+# --------------------------------------------------------------------------- MJX vs MuJoCo C
+
+
+def _replay_c(m, qpos0, ctrl, substeps):
+    d = mujoco.MjData(m)
+    d.qpos[:] = qpos0
+    mujoco.mj_forward(m, d)
+    pos = []
+    for c in ctrl:
+        d.ctrl[:] = c
+        for _ in range(substeps):
+            mujoco.mj_step(m, d)
+        pos.append(d.qpos[:3].copy())
+    return np.array(pos), d
+
+
+PARITY_SECONDS = 0.5
+PARITY_TOL_M = 2e-3  # torso position, m: float32 MJX vs float64 C through contact
+
+
+@pytest.mark.parametrize("gait", ["forward", "cw"])
+def test_mjx_agrees_with_mujoco_c(gait_runs, plant, gait):
+    qpos0, out, _ = gait_runs[gait]
+    n = plant.steps(PARITY_SECONDS)
+    pos_c, _ = _replay_c(plant.mj_model, qpos0[0], out.ctrl[0, :n], plant.substeps)
+    err = np.abs(pos_c - out.pos[0, 1 : n + 1]).max()
+    assert err < PARITY_TOL_M, err
+    moved = np.abs(pos_c[-1] - pos_c[0]).max()
+    assert moved > 5 * err or gait == "cw", (moved, err)
+
+
+# --------------------------------------------------------------------------- stability, MuJoCo C
+
+
+def _run_c_60s(plant, config, seconds=60.0):
+    traj = network.simulate(config, seconds)
+    m = plant.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    ctrl = np.clip(plant.sign * traj.theta[1:] + plant.offset, plant.lo, plant.hi)
+    for c in ctrl:
+        d.ctrl[:] = c
+        for _ in range(plant.substeps):
+            mujoco.mj_step(m, d)
+    return d
+
+
+# Across the optimiser's bounds: 0.5-3 Hz and amplitudes up to the joint ranges.
+EXTREMES = [
+    ("forward", np.pi, 1.0),
+    ("forward", 6 * np.pi, 1.0),
+    ("cw", 6 * np.pi, 1.0),
+    ("forward", 2 * np.pi, 1.5),
+    ("ccw", 6 * np.pi, 1.5),
+    ("backward", np.pi, 1.5),
+]
+
+
+@pytest.mark.parametrize("gait", gaits.GAITS)
+def test_every_gait_is_stable_for_60_s(plant, gait):
+    d = _run_c_60s(plant, ROBOT.gait(gait))
+    assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
+    warnings = {mujoco.mjtWarning(i).name: d.warning[i].number for i in range(len(d.warning)) if d.warning[i].number}
+    assert warnings == {}
+    assert 0.02 < d.qpos[2] < 0.05  # torso still at walking height
+
+
+@pytest.mark.parametrize("gait,omega,scale", EXTREMES)
+def test_stable_across_bounds(plant, gait, omega, scale):
+    config = gaits.hexapod_gait(gait, omega=omega)
+    config = config.with_params(R=np.minimum(np.asarray(config.params.R) * scale, plant.hi))
+    d = _run_c_60s(plant, config)
+    assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
+    warnings = {mujoco.mjtWarning(i).name: d.warning[i].number for i in range(len(d.warning)) if d.warning[i].number}
+    assert warnings == {}
+    assert np.abs(d.qvel).max() < 100.0
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _xml():
+    return ROBOT.mjcf_path.read_text()
+
+
+def test_missing_actuator_lists_those_present():
+    m = mujoco.MjModel.from_xml_string(_xml().replace('<position name="left"', '<position name="left_servo"'))
+    with pytest.raises(ModelError, match=r"no actuator 'left' for oscillator 'left' \(the model has: middle, left_servo, right\)"):
+        sim.plant_from_model(ROBOT, m)
+
+
+def test_cpg_period_must_be_whole_physics_steps():
+    m = mujoco.MjModel.from_xml_string(_xml().replace('timestep="0.005"', 'timestep="0.003"'))
+    with pytest.raises(ModelError, match=r"T = 0.01 s is not a whole number of physics steps \(timestep = 0.003 s\)"):
+        sim.plant_from_model(ROBOT, m)
+
+
+def test_feature_mjx_cannot_run():
+    xml = _xml().replace('integrator="Euler"', 'integrator="implicitfast" density="1000" viscosity="0.001"')
+    m = mujoco.MjModel.from_xml_string(xml)
+    with pytest.raises(ModelError, match=r"MJX cannot run this model: implicitfast not implemented for fluid drag"):
+        sim.plant_from_model(ROBOT, m)
+
+
+def test_gradients_need_one_solver_iteration():
+    m = mujoco.MjModel.from_xml_string(_xml().replace('iterations="1"', 'iterations="4"'))
+    with pytest.raises(ModelError, match=r"gradients need <option iterations=\"1\"/>, the model has iterations=4"):
+        sim.check_differentiable(sim.plant_from_model(ROBOT, m))
+
+
+def test_unknown_robot_objective_and_bad_seconds():
+    with pytest.raises(InputError, match=r"unknown robot 'hexapod9' \(choose from hexapod3\)"):
+        robots.get_robot("hexapod9")
+    with pytest.raises(InputError, match=r"unknown objective 'sideways'"):
+        sim.make_objective(ROBOT, 1.0, "sideways")
+    with pytest.raises(InputError, match=r"seconds = 1.005 s is not a whole number of CPG steps"):
+        sim.make_objective(ROBOT, 1.005)
+
+
+def test_params_must_match_the_robot_oscillators():
+    config = ROBOT.gait("forward").replace(joints=("a", "b", "c"))
+    with pytest.raises(InputError, match=r"params joints \['a', 'b', 'c'\] do not match robot 'hexapod3' oscillators \['middle', 'left', 'right'\]"):
+        ROBOT.check_config(config)
+
+
+def test_mjcf_path_resolves_from_the_package():
+    assert ROBOT.mjcf_path == (ROOT / "mjcf" / "hexapod3.xml")
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "cpgjax", *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
+
+
+def test_cli_evaluate_json_is_deterministic_and_walks():
+    args = ("evaluate", "--robot", "hexapod3", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
+    r = _cli(*args)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    for key in ("forward_m", "lateral_m", "yaw_rad", "fell", "objective", "physics_steps"):
+        assert key in out
+    assert out["objective"] == out["forward_m"]
+    assert out["forward_m"] > 0.01  # about 3.6 cm/s once warmed up
+    assert out["fell"] is False
+    assert out["physics_steps"] == 2 * 50 * 2
+    again = json.loads(_cli(*args).stdout.strip().splitlines()[-1])
+    assert again["objective"] == out["objective"]
+
+
+def test_cli_errors_are_one_line_exit_2(tmp_path):
+    r = _cli("evaluate", "--robot", "nope", "--gait", "forward", "--seconds", "1")
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines()[-1] == "cpgjax evaluate: error: unknown robot 'nope' (choose from hexapod3)"
+    r = _cli("grad", "--gait", "forward", "--seconds", "1.004")
+    assert r.returncode == 2
+    assert "seconds = 1.004 s is not a whole number of CPG steps (T = 0.01 s)" in r.stderr
+
+
+def test_pushes_and_kicks_are_events(plant):
+    ev = sim.build_events(plant, 100, [sim.Push(0.2, 0.1, (0.0, 0.5, 0.0))], [network.Perturbation(0.5, {"phi": [1.0, 0, 0]})])
+    assert ev.push.shape == (100, 6)
+    assert np.count_nonzero(ev.push[:, 1]) == 10 and ev.push[20, 1] == 0.5 and ev.push[30, 1] == 0.0
+    assert ev.kick.phi[50, 0] == 1.0 and np.count_nonzero(ev.kick.phi) == 1
+    assert sim.build_events(plant, 100) is None
+    with pytest.raises(InputError, match=r"push at t = 2 s is after the end of the run \(1 s\)"):
+        sim.build_events(plant, 100, [sim.Push(2.0, 0.1, (0, 0, 0))])

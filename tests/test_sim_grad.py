@@ -1,0 +1,85 @@
+"""Gradients through MJX agree with central finite differences of the same objective.
+
+One gradient compile (the objective of ``cpgjax grad`` with the settings below) and one
+forward compile (the same objective vmapped over perturbed parameters) serve every
+point. The check per parameter group G in (omega, w, phi): with g_G the autodiff
+gradient and u = g_G / |g_G|, the central difference of f along u must equal |g_G|
+within 25 %, and along a fixed random direction v, FD_v must match g . v within 25 %
+of |g_G| (v's share of the gradient can be small, so the floor is |g_G|).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from cpgjax import robots, sim
+
+ROBOT = robots.get_robot("hexapod3")
+SECONDS = 1.0
+STARTS = 32
+H = 0.03  # FD step along a unit direction in the group's parameter space
+TOL = 0.25
+GROUPS = ("omega", "w", "phi")
+
+
+def _points():
+    base = sim._as_params(ROBOT.gait("forward").params, jnp.float32)
+    rng = np.random.default_rng(1)
+    return {
+        "forward": base,
+        "forward_slow": base._replace(omega=base.omega * 0.75),
+        "perturbed": base._replace(
+            omega=base.omega + jnp.asarray(rng.normal(0, 0.5, 3), jnp.float32),
+            w=base.w + jnp.asarray(np.abs(rng.normal(0, 0.2, (3, 3))), jnp.float32),
+            phi=base.phi + jnp.asarray(rng.normal(0, 0.3, (3, 3)), jnp.float32),
+        ),
+    }
+
+
+@pytest.fixture(scope="module")
+def checked():
+    f = sim.make_objective(ROBOT, SECONDS, "forward", STARTS, seed=0, init=ROBOT.gait("forward").init)
+    vg = sim._value_and_grad(f)
+    fwd = jax.jit(jax.vmap(f))
+    rng = np.random.default_rng(7)
+    results, batch, meta = {}, [], []
+    for name, p in _points().items():
+        value, g = vg(p)
+        results[name] = (float(value), g)
+        for grp in GROUPS:
+            gg = np.asarray(getattr(g, grp), float)
+            v = rng.normal(size=gg.shape)
+            for kind, d in (("grad", gg / np.linalg.norm(gg)), ("rand", v / np.linalg.norm(v))):
+                for s in (1, -1):
+                    batch.append(p._replace(**{grp: getattr(p, grp) + jnp.asarray(s * H * d, jnp.float32)}))
+                meta.append((name, grp, kind, float(np.sum(gg * d)), float(np.linalg.norm(gg))))
+    vals = np.asarray(fwd(jax.tree.map(lambda *a: jnp.stack(a), *batch)), float)
+    fd = {(n, grp, kind): ((vals[2 * i] - vals[2 * i + 1]) / (2 * H), gd, norm) for i, (n, grp, kind, gd, norm) in enumerate(meta)}
+    return results, fd
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("point", ["forward", "forward_slow", "perturbed"])
+def test_gradient_is_finite_and_matches_finite_differences(checked, point):
+    results, fd = checked
+    value, g = results[point]
+    assert np.isfinite(value) and value > 0.01  # the point walks: > 1 cm in 1 s
+    for leaf in g:
+        assert np.all(np.isfinite(np.asarray(leaf)))
+    for grp in GROUPS:
+        fd_u, g_u, norm = fd[(point, grp, "grad")]
+        assert norm > 0
+        assert abs(fd_u / g_u - 1) < TOL, (grp, fd_u, g_u)
+        fd_v, g_v, norm = fd[(point, grp, "rand")]
+        assert abs(fd_v - g_v) < TOL * norm, (grp, fd_v, g_v, norm)
+
+
+@pytest.mark.slow
+def test_evaluate_prints_the_objective_that_grad_differentiates(checked):
+    results, _ = checked
+    res = sim.evaluate(ROBOT, ROBOT.gait("forward"), SECONDS, seed=0, n_starts=STARTS)
+    assert res["objective"] == pytest.approx(results["forward"][0], rel=1e-4, abs=1e-6)
+    assert res["physics_steps"] == STARTS * 100 * 2
