@@ -33,11 +33,13 @@ def main(argv=None):
     ap.add_argument("--starts", type=int, default=32)
     ap.add_argument("--x64", action="store_true")
     ap.add_argument("--solref", type=float, nargs="*", default=[0.03])
+    ap.add_argument("--solimp", type=str, nargs="*", default=["model"],
+                    help="contact solimp 'dmin,dmax,width' per variant, or 'model' for the MJCF's")
     ap.add_argument("--h", type=float, nargs="*", default=[0.01, 0.03, 0.1])
     ap.add_argument("--warmup", type=float, default=5.0)
     ap.add_argument("--chunk", type=int, default=None)
     ap.add_argument("--truncate", action="store_true")
-    ap.add_argument("--points", default="fwd,p1,p2,p3")
+    ap.add_argument("--points", default="fwd,q1,q2,q3")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "grad_study.json"))
     a = ap.parse_args(argv)
     if a.x64:
@@ -66,16 +68,24 @@ def main(argv=None):
     pts = {}
     p0 = sim._as_params(base_cfg.params, dtype)
     pts["fwd"] = p0
-    for i in range(1, 4):
-        pts[f"p{i}"] = p0._replace(
-            omega=p0.omega * (0.75 + 0.1 * i) + jnp.asarray(rng.normal(0, 0.5, 3), dtype),
-            w=p0.w + jnp.asarray(np.abs(rng.normal(0, 0.2, (3, 3))), dtype),
-            phi=p0.phi + jnp.asarray(rng.normal(0, 0.3, (3, 3)), dtype),
+    # Phase-locked points (equal frequencies, couplings strong enough to lock): where
+    # the oscillators drift apart, the objective oscillates in omega on a scale of
+    # 2 pi / (warm-up + horizon) and no finite difference step resolves it.
+    for i, scale in enumerate((0.75, 1.0, 1.25), start=1):
+        pts[f"q{i}"] = p0._replace(
+            omega=p0.omega * scale,
+            w=p0.w.at[1:, 0].set(jnp.asarray(rng.uniform(0.5, 1.5, 2), dtype)),
+            phi=p0.phi.at[1:, 0].add(jnp.asarray(rng.normal(0, 0.3, 2), dtype)),
         )
     dirs = {g: rng.normal(size=np.shape(getattr(p0, g))) for g in GROUPS}
     records = []
-    for solref in a.solref:
-        model = plant.mjx_model.tree_replace({"pair_solref": plant.mjx_model.pair_solref.at[:, 0].set(solref)})
+    variants = [(r, i) for r in a.solref for i in a.solimp]
+    for solref, solimp in variants:
+        mx = plant.mjx_model
+        fields = {"pair_solref": mx.pair_solref.at[:, 0].set(solref)}
+        if solimp != "model":
+            fields["pair_solimp"] = mx.pair_solimp.at[:, :3].set(jnp.asarray([float(v) for v in solimp.split(",")], mx.pair_solimp.dtype))
+        model = mx.tree_replace(fields)
         for name in a.points.split(","):
             p = pts[name]
             t0 = time.time()
@@ -95,7 +105,7 @@ def main(argv=None):
             t0 = time.time()
             vals = np.asarray(fwd(stacked, model), float)
             t_fd = time.time() - t0
-            rec = {"variant": {"seconds": a.seconds, "starts": a.starts, "x64": a.x64, "solref": solref,
+            rec = {"variant": {"seconds": a.seconds, "starts": a.starts, "x64": a.x64, "solref": solref, "solimp": solimp,
                                "chunk": a.chunk, "truncate": a.truncate, "warmup": a.warmup},
                    "point": name, "objective": float(value), "grad_finite": bool(all(np.all(np.isfinite(x)) for x in g)),
                    "grad_norm": {grp: float(np.linalg.norm(getattr(g, grp))) for grp in GROUPS},

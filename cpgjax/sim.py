@@ -10,7 +10,7 @@ The evaluation protocol (what ``cpgjax evaluate`` prints and ``cpgjax grad``
 differentiates, see docs/sim.md):
 
 1. the CPG runs alone from the config's initial state for ``warmup`` seconds
-   (default 5 s), so that amplitudes have ramped up and phases have locked: the
+   (default 10 s), so that amplitudes have ramped up and phases have locked: the
    objective measures the gait, not the seed's 0-to-R amplitude ramp;
 2. ``n_starts`` starts each shift all phases so that the first oscillator's phase is
    the start's cycle phase (stratified over [0, 2 pi), jittered by ``seed``): the
@@ -39,7 +39,10 @@ from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 from cpgjax.robots import Robot
 
-DEFAULT_WARMUP = 5.0  # s
+# CPG-only seconds before physics: the seed's couplings (0.5/s times r = 0.21 rad for
+# the middle oscillator) pull phases together at about 0.1/s, so 10 s moves them most
+# of the way to the lock a params set asks for; phi then shapes the gait it tests.
+DEFAULT_WARMUP = 10.0
 DEFAULT_STARTS = 16
 DEFAULT_T = 0.01  # s, the seed's CPG step
 

@@ -42,9 +42,14 @@
   MJX settings: iterations="1" (reverse-mode differentiation cannot pass the solver's
   while loop), few ls_iterations, eulerdamp off, and only six contact pairs (each
   foot against the floor) -- links never collide with each other or the floor, which
-  was what made gradients NaN on the first toy model (docs/sim.md). Contacts are
-  slightly softer than MuJoCo's default (solref 0.03) which smooths gradients; see
-  docs/sim.md for the measurements.
+  was what made gradients NaN on the first toy model (docs/sim.md).
+  Foot contacts: solref "0.02 1" (MuJoCo's default time constant) and solimp
+  "0.01 0.95 0.005": the contact's impedance starts near 0 at first touch and reaches
+  0.95 at 5 mm of penetration, so the contact force grows continuously from zero
+  instead of jumping at touchdown (MuJoCo's default dmin = 0.9). That made each
+  rollout 50-100x smoother in the CPG parameters and brought autodiff within 17 % of
+  finite differences (docs/sim.md has the numbers). The cost: feet sink up to about
+  2.7 mm into the floor (1.2 mm with the default solimp).
 -->
 <mujoco model="hexapod3">
   <compiler angle="radian" autolimits="true"/>
@@ -116,12 +121,12 @@
   </worldbody>
 
   <contact>
-    <pair geom1="floor" geom2="foot_lf" condim="3" friction="0.6 0.6" solref="0.03 1"/>
-    <pair geom1="floor" geom2="foot_lb" condim="3" friction="0.6 0.6" solref="0.03 1"/>
-    <pair geom1="floor" geom2="foot_rf" condim="3" friction="0.6 0.6" solref="0.03 1"/>
-    <pair geom1="floor" geom2="foot_rb" condim="3" friction="0.6 0.6" solref="0.03 1"/>
-    <pair geom1="floor" geom2="foot_ml" condim="3" friction="0.6 0.6" solref="0.03 1"/>
-    <pair geom1="floor" geom2="foot_mr" condim="3" friction="0.6 0.6" solref="0.03 1"/>
+    <pair geom1="floor" geom2="foot_lf" condim="3" friction="0.6 0.6" solref="0.02 1" solimp="0.01 0.95 0.005"/>
+    <pair geom1="floor" geom2="foot_lb" condim="3" friction="0.6 0.6" solref="0.02 1" solimp="0.01 0.95 0.005"/>
+    <pair geom1="floor" geom2="foot_rf" condim="3" friction="0.6 0.6" solref="0.02 1" solimp="0.01 0.95 0.005"/>
+    <pair geom1="floor" geom2="foot_rb" condim="3" friction="0.6 0.6" solref="0.02 1" solimp="0.01 0.95 0.005"/>
+    <pair geom1="floor" geom2="foot_ml" condim="3" friction="0.6 0.6" solref="0.02 1" solimp="0.01 0.95 0.005"/>
+    <pair geom1="floor" geom2="foot_mr" condim="3" friction="0.6 0.6" solref="0.02 1" solimp="0.01 0.95 0.005"/>
   </contact>
 
   <equality>
