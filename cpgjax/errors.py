@@ -8,3 +8,8 @@ class InputError(ValueError):
 
 class ParamsError(InputError):
     """A params file or params object is malformed."""
+
+
+class ExportError(InputError):
+    """A network cannot be exported to firmware: a bad name, a value the chosen number
+    format cannot hold, or a network too big for the board's RAM or time budget."""

@@ -1,0 +1,60 @@
+/* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase,
+ * advanced by one explicit Euler step of CPG_T seconds from the old state (the
+ * seed's listing with its new_* arrays), and switched between the exported gaits.
+ * Portable C99; on AVR the gait tables stay in flash (see cpg_gaits.h).
+ * Copied by `cpgjax export`; the numbers live in the generated cpg_gaits.h. */
+#ifndef CPGJAX_CPG_H
+#define CPGJAX_CPG_H
+
+#include <stdint.h>
+
+#include "cpg_gaits.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if CPG_FIXED_POINT
+/* Phases in 2^32 units per turn, so wrapping is free and exact. r, x in Q26 rad;
+ * dr, dx are stored as the change per step (T * rate, Q26 rad) so the Euler update
+ * of r and x is one addition. theta in Q24 rad. */
+typedef struct {
+    uint32_t phi[CPG_N];
+    int32_t r[CPG_N];
+    int32_t dr[CPG_N];
+    int32_t x[CPG_N];
+    int32_t dx[CPG_N];
+    int32_t theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((float)(c)->theta[i] * (1.0f / 16777216.0f))
+#else
+/* Phases are kept in [-pi, pi): a float phase that grew for an hour (about 2e4 rad
+ * at 1 Hz) would step in units of 2e-3 rad. */
+typedef struct {
+    float phi[CPG_N];
+    float r[CPG_N];
+    float dr[CPG_N];
+    float x[CPG_N];
+    float dx[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#endif
+
+/* Start from the gait's initial state (its params file's "init"). */
+void cpg_init(cpg_t *c, uint8_t gait);
+/* Change the parameter set; the state carries over, so r and x move to the new
+ * targets along their critically damped paths (cpgjax.network.Switch). */
+void cpg_set_gait(cpg_t *c, uint8_t gait);
+/* One Euler step of CPG_T seconds; updates c->theta. */
+void cpg_step(cpg_t *c);
+/* Servo pulse for oscillator i, microseconds, from the mapping in cpg_gaits.h. */
+uint16_t cpg_servo_us(const cpg_t *c, uint8_t i);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* CPGJAX_CPG_H */

@@ -1,0 +1,130 @@
+/* cpgjax CPG update, float (32-bit) state. Copied by `cpgjax export` as cpg.c. */
+#define CPG_GAITS_DATA
+#include "cpg.h"
+
+#include <math.h>
+#ifndef __AVR__
+#include <string.h>
+#endif
+
+#define CPG_PI_F 3.14159265358979323846f
+#define CPG_TWO_PI_F 6.28318530717958647692f
+
+static float rom_float(const float *p)
+{
+    return CPG_ROM_FLOAT(p);
+}
+
+/* The bits of a float in the tables: testing them for zero is an integer compare,
+ * where a float compare is a libgcc call of about 60 cycles. */
+static uint32_t rom_bits(const float *p)
+{
+#ifdef __AVR__
+    return pgm_read_dword(p);
+#else
+    uint32_t u;
+    memcpy(&u, p, sizeof u);
+    return u;
+#endif
+}
+
+/* One subtraction of 2*pi per wrap is exact (Sterbenz: the phase is within a factor
+ * two of 2*pi), so wrapping adds no rounding. float(2*pi) is 1.7e-7 rad above 2*pi;
+ * every oscillator of a locked network wraps equally often, so phase differences
+ * keep their values and only the common phase drifts, by 1.7e-7 rad a cycle. */
+static float wrap_phase(float phi)
+{
+    if (phi >= CPG_PI_F)
+        return phi - CPG_TWO_PI_F;
+    if (phi < -CPG_PI_F)
+        return phi + CPG_TWO_PI_F;
+    return phi;
+}
+
+static void update_output(cpg_t *c)
+{
+    uint8_t i;
+    for (i = 0; i < CPG_N; i++)
+        c->theta[i] = c->x[i] + c->r[i] * sinf(c->phi[i]);
+}
+
+void cpg_init(cpg_t *c, uint8_t gait)
+{
+    const cpg_init_t *s = &cpg_inits[gait];
+    uint8_t i;
+    for (i = 0; i < CPG_N; i++) {
+        c->phi[i] = wrap_phase(rom_float(&s->phi[i]));
+        c->r[i] = rom_float(&s->r[i]);
+        c->dr[i] = rom_float(&s->dr[i]);
+        c->x[i] = rom_float(&s->x[i]);
+        c->dx[i] = rom_float(&s->dx[i]);
+    }
+    c->gait = gait;
+    update_output(c);
+}
+
+void cpg_set_gait(cpg_t *c, uint8_t gait)
+{
+    if (gait < CPG_N_GAITS)
+        c->gait = gait;
+}
+
+void cpg_step(cpg_t *c)
+{
+    const cpg_gait_t *g = &cpg_gaits[c->gait];
+    const float T = CPG_T;
+    const float ar = rom_float(&g->a_r);
+    const float ax = rom_float(&g->a_x);
+    float new_phi[CPG_N], new_r[CPG_N], new_dr[CPG_N], new_x[CPG_N], new_dx[CPG_N];
+    uint8_t i, j;
+
+    for (i = 0; i < CPG_N; i++) {
+        float phi_d = rom_float(&g->omega[i]);
+        for (j = 0; j < CPG_N; j++) {
+            /* A zero weight (+0 or -0) adds exactly zero to the sum; skipping its
+             * sinf saves about 1,800 AVR cycles and changes no bit of the result. */
+            if ((rom_bits(&g->w[i][j]) << 1) != 0)
+                phi_d += rom_float(&g->w[i][j]) * c->r[j] * sinf(c->phi[j] - c->phi[i] - rom_float(&g->phi[i][j]));
+        }
+        new_phi[i] = c->phi[i] + T * phi_d;
+
+        {
+            const float r_dd = ar * ((ar / 4) * (rom_float(&g->R[i]) - c->r[i]) - c->dr[i]);
+            new_dr[i] = c->dr[i] + T * r_dd;
+            new_r[i] = c->r[i] + T * c->dr[i];
+        }
+        {
+            const float X = rom_float(&g->X[i]);
+            /* At rest on its target the offset's step is exactly zero (the seed's
+             * robot never moves X), so skip its nine float operations. */
+            if (c->dx[i] == 0.0f && c->x[i] == X) {
+                new_dx[i] = c->dx[i];
+                new_x[i] = c->x[i];
+            } else {
+                const float x_dd = ax * ((ax / 4) * (X - c->x[i]) - c->dx[i]);
+                new_dx[i] = c->dx[i] + T * x_dd;
+                new_x[i] = c->x[i] + T * c->dx[i];
+            }
+        }
+    }
+
+    for (i = 0; i < CPG_N; i++) {
+        c->phi[i] = wrap_phase(new_phi[i]);
+        c->r[i] = new_r[i];
+        c->dr[i] = new_dr[i];
+        c->x[i] = new_x[i];
+        c->dx[i] = new_dx[i];
+    }
+    update_output(c);
+}
+
+uint16_t cpg_servo_us(const cpg_t *c, uint8_t i)
+{
+    float us = (float)CPG_ROM_WORD(&cpg_servo_center_us[i])
+               + (float)(int8_t)CPG_ROM_BYTE(&cpg_servo_sign[i]) * CPG_SERVO_US_PER_RAD * c->theta[i];
+    if (us < (float)CPG_SERVO_MIN_US)
+        us = (float)CPG_SERVO_MIN_US;
+    if (us > (float)CPG_SERVO_MAX_US)
+        us = (float)CPG_SERVO_MAX_US;
+    return (uint16_t)(us + 0.5f);
+}
