@@ -14,6 +14,8 @@ from cpgjax.errors import InputError
 COMMAND_MODULES = (
     "gait",
     "simulate",
+    "export",
+    "firmware-check",
 )
 
 EXIT_USAGE = 2

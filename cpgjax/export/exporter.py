@@ -44,8 +44,8 @@ RAM_BUDGET_BYTES = 1024
 # counts benchmarks/firmware.py measures in simavr (avr-gcc 5.4, -Os). The checker
 # reports the measured figure; this is only the gate.
 COST = {
-    "float": dict(base=900, per_osc=3000, per_zero=60, per_edge=2250),
-    "fixed": dict(base=400, per_osc=900, per_zero=25, per_edge=330),
+    "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
+    "fixed": dict(base=400, per_osc=1000, per_zero=0, per_edge=470),
 }
 
 # ATmega328P Arduino pins: 0 and 1 are the serial port.
@@ -242,17 +242,28 @@ typedef struct {
 } cpg_init_t;"""
 
 
-def _fixed_types(shift: int) -> str:
-    return f"""/* Formats: cpgjax/export/fixed.py. Phase: 2^32 per turn. Q26: rad * 2^26. */
+def _fixed_types(shift: int, n_edges: int, c_shifts) -> str:
+    return f"""/* Formats: cpgjax/export/fixed.py. Phase: 2^32 per turn. Q26: rad * 2^26.
+ * Constants c = m * 2^-(16 + s). */
 #define CPG_K_SHIFT {shift}
+#define CPG_R_C1_S {c_shifts[0]}
+#define CPG_R_C2_S {c_shifts[1]}
+#define CPG_X_C1_S {c_shifts[2]}
+#define CPG_X_C2_S {c_shifts[3]}
+#define CPG_N_EDGES {max(n_edges, 1)}
+typedef struct {{
+    uint8_t j;                 /* from oscillator j */
+    int16_t k;                 /* T * w_ij, phase units per step per rad, * 2^-(10 + CPG_K_SHIFT) */
+    uint32_t phi;              /* phase bias phi_ij, phase units */
+}} cpg_edge_t;
+
 typedef struct {{
     int32_t omega[CPG_N];      /* T * omega, phase units per step */
-    int16_t k[CPG_N][CPG_N];   /* T * w, phase units per step per rad, * 2^-(9 + CPG_K_SHIFT) */
-    uint32_t phi[CPG_N][CPG_N];/* phase bias, phase units */
+    uint16_t row[CPG_N + 1];   /* couplings into i: cpg_edges[row[i]] .. cpg_edges[row[i + 1] - 1] */
     int32_t R[CPG_N];          /* target amplitude, Q26 rad */
     int32_t X[CPG_N];          /* target offset, Q26 rad */
-    int32_t r_c1, r_c2;        /* (T a_r)^2 / 4 and T a_r, Q32 */
-    int32_t x_c1, x_c2;        /* (T a_x)^2 / 4 and T a_x, Q32 */
+    int16_t r_c1, r_c2;        /* (T a_r)^2 / 4 and T a_r: mantissas (shifts CPG_R_C1_S, CPG_R_C2_S) */
+    int16_t x_c1, x_c2;        /* (T a_x)^2 / 4 and T a_x */
 }} cpg_gait_t;
 
 typedef struct {{
@@ -294,18 +305,17 @@ def _float_data(configs, names, sources) -> str:
 def _fixed_data(configs, names, sources, enc) -> str:
     i32 = lambda v: _c.int_literal(v, 32, True)  # noqa: E731
     u32 = lambda v: _c.int_literal(v, 32, False)  # noqa: E731
-    i16 = lambda v: _c.int_literal(v, 16, True)  # noqa: E731
+    u16 = lambda v: _c.int_literal(v, 16, False)  # noqa: E731
     gaits, inits = [], []
     for cfg, name, src, g, s in zip(configs, names, sources, enc["gaits"], enc["inits"]):
+        c = g["m"]
         gaits.append(
             f"    /* {_gait_comment(cfg, name, src)} */\n    {{\n"
             f"        {_c.array(g['omega'], i32)},\n"
-            f"        {_c.matrix(g['k'], i16, '            ')},\n"
-            f"        {_c.matrix(g['phi'], u32, '            ')},\n"
+            f"        {_c.array(g['row'], u16, per_line=16)},\n"
             f"        {_c.array(g['R'], i32)},\n"
             f"        {_c.array(g['X'], i32)},\n"
-            f"        {i32(g['r_c1'])}, {i32(g['r_c2'])},\n"
-            f"        {i32(g['x_c1'])}, {i32(g['x_c2'])}\n    }}"
+            f"        {c[0]}, {c[1]}, {c[2]}, {c[3]}\n    }}"
         )
         inits.append(
             f"    /* CPG_GAIT_{name.upper()} */\n    {{ "
@@ -314,9 +324,13 @@ def _fixed_data(configs, names, sources, enc) -> str:
             + ", ".join(_c.array(s[k], i32) for k in ("r", "dr", "x", "dx"))
             + " }"
         )
-    sin = _c.array(enc["sin"], i16, per_line=12, indent="    ")
+    edges = enc["edges"] or [(0, 0, 0)]  # C has no empty arrays; row[] never reaches it
+    edge_lines = ",\n".join(f"    {{ {j}, {k}, {u32(b)} }}" for j, k, b in edges)
+    sin = _c.array(enc["sin"], lambda v: _c.int_literal(v, 16, True), per_line=12, indent="    ")
     return (
         "static const cpg_gait_t cpg_gaits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(gaits) + "\n};\n\n"
+        "/* Non-zero couplings of all gaits, each gait's in the seed's summation order. */\n"
+        "static const cpg_edge_t cpg_edges[CPG_N_EDGES] CPG_ROM = {\n" + edge_lines + "\n};\n\n"
         "static const cpg_init_t cpg_inits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(inits) + "\n};\n\n"
         "/* sin over one turn, Q15; entry 256 repeats entry 0 for the interpolation. */\n"
         f"static const int16_t cpg_sin_q15[257] CPG_ROM = {sin};"
@@ -329,7 +343,7 @@ def render(configs, names, sources, mode: str, servo: dict, sha: str) -> str:
     T = cfg0.T
     if mode == "fixed":
         enc = fixed.encode(configs, names)
-        types, data = _fixed_types(enc["shift"]), _fixed_data(configs, names, sources, enc)
+        types, data = _fixed_types(enc["shift"], len(enc["edges"]), enc["c_shifts"]), _fixed_data(configs, names, sources, enc)
         us_per_rad = f"{_c.float32(servo['us_per_rad'])}\n#define CPG_SERVO_US_PER_RAD_Q4 {int(round(servo['us_per_rad'] * 16))}L"
     else:
         types, data = _float_types(), _float_data(configs, names, sources)

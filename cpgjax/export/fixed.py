@@ -8,10 +8,13 @@ Number formats (the C side is templates/cpg_fixed.c):
 * r, x, R, X: int32 Q26 rad (|value| < 32 rad); dr, dx as the change per step
   ``T * rate`` in Q26, so ``r += dr`` is the Euler update of r.
 * the amplitude and offset equations as ``v += c1 * (R - r) - c2 * v`` with
-  ``c1 = (T a)^2 / 4`` and ``c2 = T a`` in Q32 (the same Euler step: multiply the
-  seed's ``dr += T * a * (a/4 * (R - r) - dr)`` by T).
-* coupling: ``k_ij = T w_ij`` turns per step per rad of ``r_j sin(...)``, as int16
-  mantissas with one exponent for the whole export (``CPG_K_SHIFT``).
+  ``c1 = (T a)^2 / 4`` and ``c2 = T a`` (the same Euler step: the seed's
+  ``dr += T * a * (a/4 * (R - r) - dr)`` multiplied by T), each constant as an
+  int16 mantissa m per gait and a shift s shared by all gaits, ``c = m * 2^-(16 + s)``.
+* coupling: only the non-zero weights, as a list of edges (j, k, bias) per
+  oscillator: ``k_ij = T w_ij`` phase units per step per rad of ``r_j sin(...)``,
+  int16 mantissas with one exponent for the whole export (``CPG_K_SHIFT``). A zero
+  weight adds exactly nothing, so the list costs only the couplings there are.
 * sine: a 257-entry Q15 table over one turn in flash, linearly interpolated.
 """
 
@@ -43,6 +46,19 @@ def _q(value, bits: int) -> np.ndarray:
     return np.round(np.asarray(value, float) * 2.0**bits).astype(np.int64)
 
 
+def constant(c: float) -> tuple[int, int]:
+    """(m, s) with c ~= m * 2^-(16 + s), m <= 32767 as large as it gets (s <= 31)."""
+    if c <= 0:
+        return 0, 0
+    s = 0
+    while s < 31 and round(c * 2.0 ** (16 + s + 1)) <= 32767:
+        s += 1
+    m = int(round(c * 2.0 ** (16 + s)))
+    if m > 32767:
+        raise ExportError(f"internal: constant {c:g} does not fit the fixed-point format")
+    return m, s
+
+
 def encode(configs: list[CPGConfig], names: list[str]) -> dict:
     """Quantise every gait. Raises ExportError for values the formats cannot hold."""
     T = configs[0].T
@@ -72,29 +88,40 @@ def encode(configs: list[CPGConfig], names: list[str]) -> dict:
                 f"gait '{name}': oscillator {i} can advance {advance[i]:.3g} rad in one step (limit pi); T is too large for omega and w"
             )
         k_max = max(k_max, float(np.max(np.abs(T * np.asarray(p.w) * PHASE_UNIT))))
-    # computed term = mul32x16(r sin in Q25, k) * 2^shift = r sin * k * 2^(9 + shift)
-    shift = 0 if k_max == 0 else math.ceil(math.log2(k_max / 32767.0)) - 9
+    # computed term = mul32x16(r in Q26, round(k * sin_q15 / 2^15)) * 2^shift = r sin * k * 2^(10 + shift)
+    shift = 0 if k_max == 0 else math.ceil(math.log2(k_max / 32767.0)) - 10
     shift = max(shift, -16)
-    k_scale = 2.0 ** -(9 + shift)
-    gaits = []
+    k_scale = 2.0 ** -(10 + shift)
+    gaits: list[dict] = []
+    edges: list[tuple[int, int, int]] = []
     for cfg in configs:
         p = cfg.params
         k = np.round(T * np.asarray(p.w) * PHASE_UNIT * k_scale).astype(np.int64)
         if np.any(np.abs(k) > 32767):  # rounding at the top of the range
             k = np.clip(k, -32767, 32767)
+        bias = np.round(np.asarray(p.phi) * PHASE_UNIT).astype(np.int64) % (1 << 32)
+        row = [len(edges)]
+        for i in range(cfg.n):
+            for j in range(cfg.n):
+                if k[i, j] != 0:  # in the seed's summation order: i, then j
+                    edges.append((j, int(k[i, j]), int(bias[i, j])))
+            row.append(len(edges))
+        if len(edges) > 65535:
+            raise ExportError(f"{len(edges)} couplings over all gaits: more than 65535")
         gaits.append(
             dict(
                 omega=np.round(T * np.asarray(p.omega) * PHASE_UNIT).astype(np.int64),
-                k=k,
-                phi=np.round(np.asarray(p.phi) * PHASE_UNIT).astype(np.int64) % (1 << 32),
+                row=np.array(row),
                 R=_q(p.R, Q_STATE),
                 X=_q(p.X, Q_STATE),
-                r_c1=_q((T * float(p.a_r)) ** 2 / 4, 32),
-                r_c2=_q(T * float(p.a_r), 32),
-                x_c1=_q((T * float(p.a_x)) ** 2 / 4, 32),
-                x_c2=_q(T * float(p.a_x), 32),
+                c=[(T * float(p.a_r)) ** 2 / 4, T * float(p.a_r), (T * float(p.a_x)) ** 2 / 4, T * float(p.a_x)],
             )
         )
+    # One shift per constant for all gaits, so the C shifts by a constant; a gait
+    # with a smaller constant than the others gets a shorter mantissa.
+    shifts = [min(constant(g["c"][q])[1] for g in gaits) for q in range(4)]
+    for g in gaits:
+        g["m"] = [int(round(g["c"][q] * 2.0 ** (16 + shifts[q]))) for q in range(4)]
     inits = []
     for cfg in configs:
         s = cfg.init
@@ -107,4 +134,4 @@ def encode(configs: list[CPGConfig], names: list[str]) -> dict:
                 dx=_q(T * np.asarray(s.dx), Q_STATE),
             )
         )
-    return dict(shift=shift, gaits=gaits, inits=inits, sin=sine_table())
+    return dict(shift=shift, c_shifts=shifts, gaits=gaits, edges=edges, inits=inits, sin=sine_table())

@@ -4,36 +4,53 @@
 #define CPG_GAITS_DATA
 #include "cpg.h"
 
-/* (a * b) / 2^16, rounded; two 16x16 products instead of avr-gcc's 64-bit multiply
+/* The 16-bit halves of an int32. avr-gcc 5.4 turns products of halves taken with
+ * shifts and casts into full 32x32 multiplies (__mulsi3); through a union it sees
+ * 16-bit operands and calls its 16x16->32 helpers, about twice as fast. The
+ * portable form is used elsewhere (the union assumes little-endian, as AVR is). */
+#ifdef __AVR__
+typedef union {
+    int32_t v;
+    struct {
+        uint16_t lo;
+        int16_t hi;
+    } h;
+} cpg_split_t;
+#define HI16(var, x) cpg_split_t var##_s; var##_s.v = (x); const int16_t var = var##_s.h.hi
+#define LO16(var, x) cpg_split_t var##_t; var##_t.v = (x); const uint16_t var = var##_t.h.lo
+#else
+#define HI16(var, x) const int16_t var = (int16_t)((x) >> 16)
+#define LO16(var, x) const uint16_t var = (uint16_t)(x)
+#endif
+
+/* (a * b) / 2^16, rounded: two 16x16 products, not avr-gcc's 64-bit multiply
  * (about 300 cycles). Right shifts of negative values are arithmetic on gcc. */
-static int32_t mul32x16(int32_t a, int16_t b)
+#if defined(__GNUC__)
+#define CPG_INLINE static inline __attribute__((always_inline))
+#else
+#define CPG_INLINE static inline
+#endif
+
+CPG_INLINE int32_t mul32x16(int32_t a, int16_t b)
 {
-    const int32_t hi = (int32_t)(int16_t)(a >> 16) * b;
-    const int32_t lo = (int32_t)(uint16_t)a * b;
+    HI16(ah, a);
+    LO16(al, a);
+    const int32_t hi = (int32_t)ah * b;
+    const int32_t lo = (int32_t)al * b;
     return hi + ((lo + 0x8000L) >> 16);
 }
 
-/* (a * b) / 2^32, rounded, for b a Q32 fraction in [0, 0.5). */
-static int32_t mul_q32(int32_t a, int32_t b)
-{
-    const int16_t ah = (int16_t)(a >> 16), bh = (int16_t)(b >> 16);
-    const uint16_t al = (uint16_t)a, bl = (uint16_t)b;
-    const int32_t m1 = (int32_t)ah * bl;
-    const int32_t m2 = (int32_t)bh * al;
-    const uint32_t ll = (uint32_t)al * bl;
-    /* The low halves and the carry of al*bl, summed where they cannot overflow. */
-    const int32_t low = (int32_t)(m1 & 0xFFFF) + (int32_t)(m2 & 0xFFFF) + (int32_t)(ll >> 16) + 0x8000L;
-    return (int32_t)ah * bh + (m1 >> 16) + (m2 >> 16) + (low >> 16);
-}
+/* a * c for a constant c = m * 2^-(16 + s), rounded. */
+#define MUL_CONST(a, m, s) ((s) ? (mul32x16((a), (m)) + ((int32_t)1 << ((s) ? (s) - 1 : 0))) >> (s) : mul32x16((a), (m)))
 
 /* sin of a phase (2^32 per turn), Q15, from the table with linear interpolation. */
-static int16_t sin_q15(uint32_t phase)
+CPG_INLINE int16_t sin_q15(uint32_t phase)
 {
     const uint8_t idx = (uint8_t)(phase >> 24);
     const uint16_t frac = (uint16_t)(phase >> 8);
     const int16_t a = (int16_t)CPG_ROM_WORD(&cpg_sin_q15[idx]);
-    const int16_t b = (int16_t)CPG_ROM_WORD(&cpg_sin_q15[idx + 1]);
-    return (int16_t)(a + (int16_t)(((int32_t)(b - a) * frac + 0x8000L) >> 16));
+    const int16_t d = (int16_t)((int16_t)CPG_ROM_WORD(&cpg_sin_q15[idx + 1]) - a);
+    return (int16_t)(a + (int16_t)(((int32_t)frac * d + 0x8000L) >> 16));
 }
 
 #if CPG_K_SHIFT >= 0
@@ -70,39 +87,50 @@ void cpg_set_gait(cpg_t *c, uint8_t gait)
         c->gait = gait;
 }
 
+/* Scratch for the new phases. Static rather than on the stack: a frame over 63
+ * bytes makes avr-gcc address every local with extra pointer arithmetic. */
+static uint32_t new_phi[CPG_N];
+
 void cpg_step(cpg_t *c)
 {
     const cpg_gait_t *g = &cpg_gaits[c->gait];
-    const int32_t r_c1 = (int32_t)CPG_ROM_DWORD(&g->r_c1), r_c2 = (int32_t)CPG_ROM_DWORD(&g->r_c2);
-    const int32_t x_c1 = (int32_t)CPG_ROM_DWORD(&g->x_c1), x_c2 = (int32_t)CPG_ROM_DWORD(&g->x_c2);
-    uint32_t new_phi[CPG_N];
-    int32_t new_r[CPG_N], new_dr[CPG_N], new_x[CPG_N], new_dx[CPG_N];
-    uint8_t i, j;
+    uint8_t i;
+    uint16_t e = CPG_ROM_WORD(&g->row[0]);
 
+    /* Every phase advances from the old phases and amplitudes: all new phases
+     * first, then r, dr, x, dx in place, each of which reads only its own old
+     * values -- the seed's new_* update with one scratch array instead of five. */
     for (i = 0; i < CPG_N; i++) {
         int32_t adv = (int32_t)CPG_ROM_DWORD(&g->omega[i]);
         const uint32_t phi_i = c->phi[i];
-        for (j = 0; j < CPG_N; j++) {
-            const int16_t k = (int16_t)CPG_ROM_WORD(&g->k[i][j]);
-            if (k != 0) {
-                const uint32_t d = c->phi[j] - phi_i - CPG_ROM_DWORD(&g->phi[i][j]);
-                adv += CPG_K_SCALE(mul32x16(mul32x16(c->r[j], sin_q15(d)), k));
-            }
+        const uint16_t end = CPG_ROM_WORD(&g->row[i + 1]);
+        for (; e < end; e++) {
+            const cpg_edge_t *ed = &cpg_edges[e];
+            const uint8_t j = CPG_ROM_BYTE(&ed->j);
+            const uint32_t d = c->phi[j] - phi_i - CPG_ROM_DWORD(&ed->phi);
+            /* k * sin first, in 16x16 bits, rounded to 16: its error is below
+             * 2^-15 of k, where a 16-bit r would lose 2^-13 of r. */
+            const int16_t ks = (int16_t)(((int32_t)(int16_t)CPG_ROM_WORD(&ed->k) * sin_q15(d) + 0x4000L) >> 15);
+            adv += CPG_K_SCALE(mul32x16(c->r[j], ks));
         }
         new_phi[i] = phi_i + (uint32_t)adv;
-
-        new_dr[i] = c->dr[i] + mul_q32((int32_t)CPG_ROM_DWORD(&g->R[i]) - c->r[i], r_c1) - mul_q32(c->dr[i], r_c2);
-        new_r[i] = c->r[i] + c->dr[i];
-        new_dx[i] = c->dx[i] + mul_q32((int32_t)CPG_ROM_DWORD(&g->X[i]) - c->x[i], x_c1) - mul_q32(c->dx[i], x_c2);
-        new_x[i] = c->x[i] + c->dx[i];
     }
 
-    for (i = 0; i < CPG_N; i++) {
-        c->phi[i] = new_phi[i];
-        c->r[i] = new_r[i];
-        c->dr[i] = new_dr[i];
-        c->x[i] = new_x[i];
-        c->dx[i] = new_dx[i];
+    {
+        const int16_t r_c1 = (int16_t)CPG_ROM_WORD(&g->r_c1), r_c2 = (int16_t)CPG_ROM_WORD(&g->r_c2);
+        const int16_t x_c1 = (int16_t)CPG_ROM_WORD(&g->x_c1), x_c2 = (int16_t)CPG_ROM_WORD(&g->x_c2);
+        for (i = 0; i < CPG_N; i++) {
+            const int32_t r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
+            const int32_t X = (int32_t)CPG_ROM_DWORD(&g->X[i]);
+            c->dr[i] = dr + MUL_CONST((int32_t)CPG_ROM_DWORD(&g->R[i]) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S);
+            c->r[i] = r + dr;
+            /* At rest on its target the offset's step is exactly zero. */
+            if (dx != 0 || x != X) {
+                c->dx[i] = dx + MUL_CONST(X - x, x_c1, CPG_X_C1_S) - MUL_CONST(dx, x_c2, CPG_X_C2_S);
+                c->x[i] = x + dx;
+            }
+            c->phi[i] = new_phi[i];
+        }
     }
     update_output(c);
 }

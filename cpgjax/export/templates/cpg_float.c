@@ -69,15 +69,22 @@ void cpg_set_gait(cpg_t *c, uint8_t gait)
         c->gait = gait;
 }
 
+/* Scratch for the new phases. Static rather than on the stack: a frame over 63
+ * bytes makes avr-gcc address every local with extra pointer arithmetic. */
+static float new_phi[CPG_N];
+
 void cpg_step(cpg_t *c)
 {
     const cpg_gait_t *g = &cpg_gaits[c->gait];
     const float T = CPG_T;
     const float ar = rom_float(&g->a_r);
     const float ax = rom_float(&g->a_x);
-    float new_phi[CPG_N], new_r[CPG_N], new_dr[CPG_N], new_x[CPG_N], new_dx[CPG_N];
     uint8_t i, j;
 
+    /* The seed's listing computes new_* arrays from the old state, then copies.
+     * Only the phase sum reads other oscillators, so: all new phases first, then
+     * r, dr, x, dx in place from their own old values -- the same operations on
+     * the same operands, so the same bits, with one scratch array instead of five. */
     for (i = 0; i < CPG_N; i++) {
         float phi_d = rom_float(&g->omega[i]);
         for (j = 0; j < CPG_N; j++) {
@@ -87,33 +94,22 @@ void cpg_step(cpg_t *c)
                 phi_d += rom_float(&g->w[i][j]) * c->r[j] * sinf(c->phi[j] - c->phi[i] - rom_float(&g->phi[i][j]));
         }
         new_phi[i] = c->phi[i] + T * phi_d;
-
-        {
-            const float r_dd = ar * ((ar / 4) * (rom_float(&g->R[i]) - c->r[i]) - c->dr[i]);
-            new_dr[i] = c->dr[i] + T * r_dd;
-            new_r[i] = c->r[i] + T * c->dr[i];
-        }
-        {
-            const float X = rom_float(&g->X[i]);
-            /* At rest on its target the offset's step is exactly zero (the seed's
-             * robot never moves X), so skip its nine float operations. */
-            if (c->dx[i] == 0.0f && c->x[i] == X) {
-                new_dx[i] = c->dx[i];
-                new_x[i] = c->x[i];
-            } else {
-                const float x_dd = ax * ((ax / 4) * (X - c->x[i]) - c->dx[i]);
-                new_dx[i] = c->dx[i] + T * x_dd;
-                new_x[i] = c->x[i] + T * c->dx[i];
-            }
-        }
     }
 
     for (i = 0; i < CPG_N; i++) {
+        const float r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
+        const float X = rom_float(&g->X[i]);
+        const float r_dd = ar * ((ar / 4) * (rom_float(&g->R[i]) - r) - dr);
+        c->dr[i] = dr + T * r_dd;
+        c->r[i] = r + T * dr;
+        /* At rest on its target the offset's step is exactly zero (the seed's
+         * robot never moves X), so skip its nine float operations. */
+        if (!(dx == 0.0f && x == X)) {
+            const float x_dd = ax * ((ax / 4) * (X - x) - dx);
+            c->dx[i] = dx + T * x_dd;
+            c->x[i] = x + T * dx;
+        }
         c->phi[i] = wrap_phase(new_phi[i]);
-        c->r[i] = new_r[i];
-        c->dr[i] = new_dr[i];
-        c->x[i] = new_x[i];
-        c->dx[i] = new_dx[i];
     }
     update_output(c);
 }

@@ -1,0 +1,24 @@
+"""cpgjax firmware-check DIR --json: build and run an export on the host, for the
+ATmega328P and in simavr, and compare with the JAX rollout."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def add_parser(sub):
+    p = sub.add_parser("firmware-check", help="build and run an export folder (host gcc, avr-gcc, simavr) against the JAX rollout")
+    p.add_argument("folder", metavar="DIR", help="a folder written by cpgjax export")
+    p.add_argument("--json", action="store_true", help="print the figures as JSON (the default)")
+    p.add_argument("--steps", type=int, default=1000, help="steps per gait (default 1000)")
+    p.add_argument("--host-only", action="store_true", help="skip avr-gcc and simavr")
+    return p
+
+
+def run(args) -> int:
+    from cpgjax.export.check import firmware_check
+
+    result = firmware_check(args.folder, steps=args.steps, avr=not args.host_only)
+    sys.stdout.write(json.dumps(result) + "\n")
+    return 0

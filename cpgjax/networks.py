@@ -1,0 +1,81 @@
+"""Networks from the literature, as params files (see notes on cpg-literature).
+
+``salamander``: Ijspeert et al. 2007 (Salamandra robotica), 2 x 8 body oscillators
+and 4 limb oscillators driven by one drive signal ``d``; the parameters follow
+reimplementations of its Table S1. It is the size the fixed-point firmware export
+is checked at.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cpgjax.errors import InputError
+from cpgjax.params import CPGConfig, CPGParams, CPGState, validate
+
+BODY = 8  # oscillators per side
+SALAMANDER_JOINTS = tuple(
+    [f"body_l{k}" for k in range(BODY)]
+    + [f"body_r{k}" for k in range(BODY)]
+    + ["limb_lf", "limb_rf", "limb_lh", "limb_rh"]
+)
+# Index of each limb oscillator and the body segments it drives (same side).
+_LIMBS = {16: range(0, 4), 17: range(8, 12), 18: range(4, 8), 19: range(12, 16)}
+_LIMB_PAIRS = ((16, 17), (18, 19), (16, 18), (17, 19))  # left-right and fore-hind, anti-phase
+
+W_BODY = 10.0  # 1/s, neighbours along the body
+W_CONTRA = 10.0  # 1/s, left-right
+W_LIMB_BODY = 30.0  # 1/s, limb to body (one way)
+W_LIMB = 10.0  # 1/s, limb to limb
+GAIN = 20.0  # a_r = a_x, rad/s
+BODY_LAG = 2 * math.pi / BODY  # rad between neighbours: one wavelength over the body
+
+
+def _body(d: float) -> tuple[float, float]:
+    """(frequency Hz, amplitude rad) of the body oscillators; zero outside 1 <= d <= 5."""
+    if 1.0 <= d <= 5.0:
+        return 0.2 * d + 0.3, 0.065 * d + 0.196
+    return 0.0, 0.0
+
+
+def _limb(d: float) -> tuple[float, float]:
+    if 1.0 <= d <= 3.0:
+        return 0.2 * d, 0.131 * d + 0.131
+    return 0.0, 0.0
+
+
+def salamander(drive: float = 2.0, T: float = 0.01) -> CPGConfig:
+    """The 20-oscillator salamander network at drive ``d`` (walking below 3, swimming above)."""
+    if not math.isfinite(drive) or drive < 0:
+        raise InputError(f"drive must be a finite number >= 0, got {drive}")
+    n = len(SALAMANDER_JOINTS)
+    w = np.zeros((n, n))
+    phi = np.zeros((n, n))
+    for side in (0, BODY):
+        for k in range(BODY - 1):
+            head, tail = side + k, side + k + 1
+            # w[i, j] couples j into i and locks phi_j - phi_i at phi[i, j].
+            w[tail, head] = w[head, tail] = W_BODY
+            phi[tail, head], phi[head, tail] = BODY_LAG, -BODY_LAG
+    for k in range(BODY):
+        w[k, k + BODY] = w[k + BODY, k] = W_CONTRA
+        phi[k, k + BODY] = phi[k + BODY, k] = math.pi
+    for limb, segments in _LIMBS.items():
+        for s in segments:
+            w[s, limb] = W_LIMB_BODY
+    for a, b in _LIMB_PAIRS:
+        w[a, b] = w[b, a] = W_LIMB
+        phi[a, b] = phi[b, a] = math.pi
+    nu_b, r_b = _body(drive)
+    nu_l, r_l = _limb(drive)
+    omega = np.array([2 * math.pi * nu_b] * (2 * BODY) + [2 * math.pi * nu_l] * 4)
+    R = np.array([r_b] * (2 * BODY) + [r_l] * 4)
+    params = CPGParams(omega=omega, w=w, phi=phi, R=R, X=np.zeros(n), a_r=np.float64(GAIN), a_x=np.float64(GAIN))
+    # Start on a travelling wave with the limbs in their anti-phase pattern, at rest.
+    init_phi = np.concatenate([-BODY_LAG * np.arange(BODY), math.pi - BODY_LAG * np.arange(BODY), [0.0, math.pi, math.pi, 0.0]])
+    z = np.zeros(n)
+    init = CPGState(phi=init_phi, r=z, dr=z, x=z, dx=z)
+    name = f"salamander_d{str(drive).replace('.', '_')}"
+    return validate(CPGConfig(SALAMANDER_JOINTS, params, init, T, name=name), f"salamander(drive={drive})")
