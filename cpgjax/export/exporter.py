@@ -113,8 +113,9 @@ def estimate_cycles(mode: str, n: int, edges: int) -> int:
 
 
 def estimate_ram(n: int) -> int:
-    """sizeof(cpg_t) plus cpg_step's new_* arrays and a few saved registers."""
-    return (24 * n + 1) + (20 * n + 24)
+    """sizeof(cpg_t), the static new-phase scratch and cpg_step's frame (64 B covers
+    the measured 54-92 B of -fstack-usage)."""
+    return (24 * n + 1) + 4 * n + 64
 
 
 def _edges(config: CPGConfig) -> int:
