@@ -52,6 +52,13 @@ def test_float_hexapod_meets_targets(hexapod_check):
     assert r["ram_bytes"] + r["stack_bytes_cpg_step"] < 512
 
 
+def test_sketch_builds_against_debian_arduino_core(hexapod_check):
+    _, r = hexapod_check
+    assert "sketch" not in r, r.get("sketch")  # built, not "not built: ..."
+    assert 0 < r["sketch_flash_bytes"] < 28_672  # the BT board's flash for sketches
+    assert 0 < r["sketch_ram_bytes"] < 1024
+
+
 def test_float_gait_switch_matches_python_schedule(hexapod_check):
     _, r = hexapod_check
     switch = [k for k, run in enumerate(r["runs"]) if run["kind"] == "switch"]

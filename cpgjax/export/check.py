@@ -144,7 +144,37 @@ def _stack_bytes(build: Path) -> int:
     return -1
 
 
-def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: bool = True, keep: str | None = None) -> dict:
+ARDUINO_HARDWARE = ("/usr/share/arduino/hardware", "/usr/share/arduino-builder")
+# The seed's BQ ZUM BT-328 is the Arduino BT board in Debian's boards.txt.
+ARDUINO_FQBN = "arduino:avr:bt:cpu=atmega328"
+
+
+def build_sketch(folder, build_dir) -> dict:
+    """Build the folder's sketch against Debian's Arduino AVR core with arduino-builder
+    (packages arduino-builder, arduino-core-avr); flash and RAM of the sketch.
+
+    Two fixes the notes list: ``-tools`` must be given although nothing is looked up
+    there, and gcc-avr 5.4 lacks ``DECIMAL_DIG`` that the core's WString.cpp uses
+    (ArduinoCore-avr#633), so it is defined from ``__DECIMAL_DIG__``.
+    """
+    folder = Path(folder).absolute()
+    manifest = load_manifest(folder)
+    build_dir = Path(build_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    cmd = [_tool("arduino-builder", "arduino-builder arduino-core-avr"), "-compile"]
+    for hw in ARDUINO_HARDWARE:
+        cmd += ["-hardware", hw]
+    cmd += ["-tools", "/usr/bin", "-fqbn", ARDUINO_FQBN, "-build-path", str(build_dir),
+            "-prefs=runtime.ide.version=10819", "-prefs=compiler.cpp.extra_flags=-DDECIMAL_DIG=__DECIMAL_DIG__",
+            str(folder / manifest["sketch"])]
+    _run(cmd, "arduino-builder", build_dir)
+    elf = build_dir / f"{manifest['sketch']}.elf"
+    flash, ram = _avr_size(elf)
+    return {"sketch_flash_bytes": flash, "sketch_ram_bytes": ram, "sketch_elf": str(elf)}
+
+
+def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: bool = True, sketch: bool = True,
+                   keep: str | None = None) -> dict:
     """Build and run an export folder; return the figures as a dict (JSON-ready).
 
     Raises:
@@ -228,6 +258,13 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
                 stack_bytes_cpg_step=_stack_bytes(tmp),
                 estimated_cycles_per_step=manifest.get("estimate", {}).get("cycles_per_step"),
             )
+        if sketch:
+            if shutil.which("arduino-builder") and Path(ARDUINO_HARDWARE[0]).is_dir():
+                info = build_sketch(folder, tmp / "sketch")
+                info.pop("sketch_elf")
+                result.update(info)
+            else:
+                result["sketch"] = "not built: install arduino-builder and arduino-core-avr"
     finally:
         if not keep:
             shutil.rmtree(tmp, ignore_errors=True)
