@@ -1,0 +1,58 @@
+"""Measure the exported firmware: error against the JAX rollout, simavr cycles per
+update, flash and RAM (avr-size), for the issue's two targets. Appends records to
+benchmarks/results.json.
+
+    python benchmarks/firmware.py
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from _results import record  # noqa: E402
+
+from cpgjax import gaits, networks  # noqa: E402
+from cpgjax.export import export  # noqa: E402
+from cpgjax.export.check import firmware_check  # noqa: E402
+
+KEYS = ("host_max_err_rad", "avr_max_err_rad", "host_avr_max_diff_rad", "avr_cycles_per_step", "avr_cycles_per_step_mean",
+        "avr_ms_per_step", "flash_bytes", "ram_bytes", "stack_bytes_cpg_step", "sketch_flash_bytes", "sketch_ram_bytes",
+        "estimated_cycles_per_step")
+
+
+def _avr_gcc_version() -> str:
+    return subprocess.run(["avr-gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+
+
+def main() -> None:
+    cases = [
+        ("float hexapod, 5 seed gaits", [gaits.hexapod_gait(g) for g in gaits.GAITS], False,
+         {"max_err_rad": 1e-4, "cycles_per_step": 25_000, "flash_bytes": 8192, "ram_bytes": 512}),
+        ("fixed salamander N=20, drive 2 and 4", [networks.salamander(2.0), networks.salamander(4.0)], True,
+         {"max_err_rad": 3e-3, "cycles_per_step": 40_000}),
+    ]
+    records = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, configs, fixed_point, target in cases:
+            out = Path(tmp) / ("fx" if fixed_point else "fl")
+            export(configs, out, fixed_point=fixed_point)
+            r = firmware_check(out)
+            rec = {"benchmark": "firmware", "case": label, "mode": r["mode"], "n": r["n"], "gaits": r["gaits"],
+                   "steps": r["steps"], "toolchain": _avr_gcc_version(), "flags": "-Os", "target": target}
+            rec.update({k: r[k] for k in KEYS if k in r})
+            rec["meets_target"] = bool(
+                r["avr_max_err_rad"] < target["max_err_rad"] and r["avr_cycles_per_step"] < target["cycles_per_step"]
+                and r["flash_bytes"] < target.get("flash_bytes", 1 << 30) and r["ram_bytes"] < target.get("ram_bytes", 1 << 30)
+            )
+            print(label, {k: rec[k] for k in ("avr_max_err_rad", "avr_cycles_per_step", "flash_bytes", "ram_bytes", "meets_target")})
+            records.append(rec)
+    record(records)
+
+
+if __name__ == "__main__":
+    main()
