@@ -75,9 +75,7 @@ def test_fixed_point_salamander(salamander_check):
     # Integer arithmetic: the host and the AVR give the same bits.
     assert r["host_avr_max_diff_rad"] == 0.0
     assert r["fits_budget"]
-    # The target is 40,000; measured 52,451 (see docs/firmware.md). This
-    # bound guards against regressions until the update gets faster.
-    assert r["avr_cycles_per_step"] < 55_000
+    assert r["avr_cycles_per_step"] < 40_000
 
 
 def test_switch_converges_smoothly(x64):

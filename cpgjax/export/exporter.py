@@ -45,7 +45,7 @@ RAM_BUDGET_BYTES = 1024
 # reports the measured figure; this is only the gate.
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
-    "fixed": dict(base=400, per_osc=1000, per_zero=0, per_edge=470),
+    "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
 }
 
 # ATmega328P Arduino pins: 0 and 1 are the serial port.

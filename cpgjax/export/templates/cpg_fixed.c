@@ -4,41 +4,89 @@
 #define CPG_GAITS_DATA
 #include "cpg.h"
 
-/* The 16-bit halves of an int32. avr-gcc 5.4 turns products of halves taken with
- * shifts and casts into full 32x32 multiplies (__mulsi3); through a union it sees
- * 16-bit operands and calls its 16x16->32 helpers, about twice as fast. The
- * portable form is used elsewhere (the union assumes little-endian, as AVR is). */
-#ifdef __AVR__
-typedef union {
-    int32_t v;
-    struct {
-        uint16_t lo;
-        int16_t hi;
-    } h;
-} cpg_split_t;
-#define HI16(var, x) cpg_split_t var##_s; var##_s.v = (x); const int16_t var = var##_s.h.hi
-#define LO16(var, x) cpg_split_t var##_t; var##_t.v = (x); const uint16_t var = var##_t.h.lo
-#else
-#define HI16(var, x) const int16_t var = (int16_t)((x) >> 16)
-#define LO16(var, x) const uint16_t var = (uint16_t)(x)
-#endif
-
-/* (a * b) / 2^16, rounded: two 16x16 products, not avr-gcc's 64-bit multiply
- * (about 300 cycles). Right shifts of negative values are arithmetic on gcc. */
 #if defined(__GNUC__)
 #define CPG_INLINE static inline __attribute__((always_inline))
 #else
 #define CPG_INLINE static inline
 #endif
 
+/* (a * b) / 2^16, rounded to nearest (ties up). */
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+/* avr-gcc 5.4 spills registers around its 16x16 helpers (about 100 cycles for
+ * this product in C); eight MULs of the unsigned bytes and two sign corrections
+ * take about 60. The host builds the portable form below, and firmware-check
+ * compares the two bit for bit. */
 CPG_INLINE int32_t mul32x16(int32_t a, int16_t b)
 {
-    HI16(ah, a);
-    LO16(al, a);
-    const int32_t hi = (int32_t)ah * b;
-    const int32_t lo = (int32_t)al * b;
+    int32_t r;
+    uint8_t p1, z;
+    __asm__(
+        "clr %[z]\n\t"
+        "mul %A[a], %A[b]\n\t"
+        "mov %[p1], r1\n\t"
+        "clr %A[r]\n\t"
+        "clr %B[r]\n\t"
+        "clr %C[r]\n\t"
+        "clr %D[r]\n\t"
+        "mul %B[a], %A[b]\n\t"
+        "add %[p1], r0\n\t"
+        "adc %A[r], r1\n\t"
+        "adc %B[r], %[z]\n\t"
+        "mul %A[a], %B[b]\n\t"
+        "add %[p1], r0\n\t"
+        "adc %A[r], r1\n\t"
+        "adc %B[r], %[z]\n\t"
+        "mul %C[a], %A[b]\n\t"
+        "add %A[r], r0\n\t"
+        "adc %B[r], r1\n\t"
+        "adc %C[r], %[z]\n\t"
+        "mul %B[a], %B[b]\n\t"
+        "add %A[r], r0\n\t"
+        "adc %B[r], r1\n\t"
+        "adc %C[r], %[z]\n\t"
+        "mul %D[a], %A[b]\n\t"
+        "add %B[r], r0\n\t"
+        "adc %C[r], r1\n\t"
+        "adc %D[r], %[z]\n\t"
+        "mul %C[a], %B[b]\n\t"
+        "add %B[r], r0\n\t"
+        "adc %C[r], r1\n\t"
+        "adc %D[r], %[z]\n\t"
+        "mul %D[a], %B[b]\n\t"
+        "add %C[r], r0\n\t"
+        "adc %D[r], r1\n\t"
+        /* + 2^15: the carry out of p1 + 0x80 is the top bit of p1 */
+        "lsl %[p1]\n\t"
+        "adc %A[r], %[z]\n\t"
+        "adc %B[r], %[z]\n\t"
+        "adc %C[r], %[z]\n\t"
+        "adc %D[r], %[z]\n\t"
+        /* signed = unsigned - [a < 0] b 2^32 - [b < 0] a 2^16 */
+        "sbrs %D[a], 7\n\t"
+        "rjmp 1f\n\t"
+        "sub %C[r], %A[b]\n\t"
+        "sbc %D[r], %B[b]\n\t"
+        "1:\n\t"
+        "sbrs %B[b], 7\n\t"
+        "rjmp 2f\n\t"
+        "sub %A[r], %A[a]\n\t"
+        "sbc %B[r], %B[a]\n\t"
+        "sbc %C[r], %C[a]\n\t"
+        "sbc %D[r], %D[a]\n\t"
+        "2:\n\t"
+        "clr r1"
+        : [r] "=&r"(r), [p1] "=&r"(p1), [z] "=&r"(z)
+        : [a] "r"(a), [b] "r"(b));
+    return r;
+}
+#else
+CPG_INLINE int32_t mul32x16(int32_t a, int16_t b)
+{
+    const int32_t hi = (int32_t)(int16_t)(a >> 16) * b;
+    const int32_t lo = (int32_t)(uint16_t)a * b;
     return hi + ((lo + 0x8000L) >> 16);
 }
+#endif
 
 /* a * c for a constant c = m * 2^-(16 + s), rounded. */
 #define MUL_CONST(a, m, s) ((s) ? (mul32x16((a), (m)) + ((int32_t)1 << ((s) ? (s) - 1 : 0))) >> (s) : mul32x16((a), (m)))
@@ -50,7 +98,7 @@ CPG_INLINE int16_t sin_q15(uint32_t phase)
     const uint16_t frac = (uint16_t)(phase >> 8);
     const int16_t a = (int16_t)CPG_ROM_WORD(&cpg_sin_q15[idx]);
     const int16_t d = (int16_t)((int16_t)CPG_ROM_WORD(&cpg_sin_q15[idx + 1]) - a);
-    return (int16_t)(a + (int16_t)(((int32_t)frac * d + 0x8000L) >> 16));
+    return (int16_t)(a + (int16_t)mul32x16((int32_t)frac, d));
 }
 
 #if CPG_K_SHIFT >= 0
@@ -95,7 +143,7 @@ void cpg_step(cpg_t *c)
 {
     const cpg_gait_t *g = &cpg_gaits[c->gait];
     uint8_t i;
-    uint16_t e = CPG_ROM_WORD(&g->row[0]);
+    const cpg_edge_t *ed = &cpg_edges[CPG_ROM_WORD(&g->row[0])];
 
     /* Every phase advances from the old phases and amplitudes: all new phases
      * first, then r, dr, x, dx in place, each of which reads only its own old
@@ -103,14 +151,13 @@ void cpg_step(cpg_t *c)
     for (i = 0; i < CPG_N; i++) {
         int32_t adv = (int32_t)CPG_ROM_DWORD(&g->omega[i]);
         const uint32_t phi_i = c->phi[i];
-        const uint16_t end = CPG_ROM_WORD(&g->row[i + 1]);
-        for (; e < end; e++) {
-            const cpg_edge_t *ed = &cpg_edges[e];
+        const cpg_edge_t *const end = &cpg_edges[CPG_ROM_WORD(&g->row[i + 1])];
+        for (; ed < end; ed++) {
             const uint8_t j = CPG_ROM_BYTE(&ed->j);
             const uint32_t d = c->phi[j] - phi_i - CPG_ROM_DWORD(&ed->phi);
-            /* k * sin first, in 16x16 bits, rounded to 16: its error is below
-             * 2^-15 of k, where a 16-bit r would lose 2^-13 of r. */
-            const int16_t ks = (int16_t)(((int32_t)(int16_t)CPG_ROM_WORD(&ed->k) * sin_q15(d) + 0x4000L) >> 15);
+            /* k * sin first, rounded to 16 bits ((2k s) / 2^16 = k s / 2^15): its
+             * error is below 2^-15 of k, where a 16-bit r would lose 2^-13 of r. */
+            const int16_t ks = (int16_t)mul32x16((int32_t)(int16_t)CPG_ROM_WORD(&ed->k) * 2, sin_q15(d));
             adv += CPG_K_SCALE(mul32x16(c->r[j], ks));
         }
         new_phi[i] = phi_i + (uint32_t)adv;
@@ -130,9 +177,9 @@ void cpg_step(cpg_t *c)
                 c->x[i] = x + dx;
             }
             c->phi[i] = new_phi[i];
+            c->theta[i] = (c->x[i] >> 2) + (mul32x16(c->r[i], sin_q15(c->phi[i])) >> 1);
         }
     }
-    update_output(c);
 }
 
 uint16_t cpg_servo_us(const cpg_t *c, uint8_t i)
