@@ -59,6 +59,18 @@ def test_sketch_builds_against_debian_arduino_core(hexapod_check):
     assert 0 < r["sketch_ram_bytes"] < 1024
 
 
+def test_sketch_drives_the_servos_in_simavr(hexapod_check):
+    """The built sketch, run in simavr for 3 s: three servo pulses every 20 ms whose
+    widths follow the JAX rollout through the header's mapping. The tolerance is one
+    Timer0 (millis) interrupt, which can delay one edge of a pulse by about 5 us."""
+    _, r = hexapod_check
+    assert r["sketch_pulses"] >= 3 * 145
+    assert 19.9 < r["sketch_frame_ms_min"] <= r["sketch_frame_ms_max"] < 20.1
+    assert r["sketch_servo_max_err_us"] < 8.0
+    lo, hi = r["sketch_pulse_us_range"]
+    assert lo < 1300 and hi > 1700  # the legs swing: r ramps up to 40 degrees
+
+
 def test_float_gait_switch_matches_python_schedule(hexapod_check):
     _, r = hexapod_check
     switch = [k for k, run in enumerate(r["runs"]) if run["kind"] == "switch"]

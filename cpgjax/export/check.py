@@ -173,8 +173,72 @@ def build_sketch(folder, build_dir) -> dict:
     return {"sketch_flash_bytes": flash, "sketch_ram_bytes": ram, "sketch_elf": str(elf)}
 
 
+def _port_bit(pin: int) -> str:
+    """Arduino Uno numbering to simavr's port and bit."""
+    if pin < 8:
+        return f"D{pin}"
+    if pin < 14:
+        return f"B{pin - 8}"
+    return f"C{pin - 14}"
+
+
+def expected_pulses_us(manifest: dict, theta: np.ndarray) -> np.ndarray:
+    """The sketch's servo pulses for joint angles theta (steps, N), as cpg_servo_us computes them."""
+    servo = manifest["servo"]
+    k = len(servo["pins"])
+    us = np.asarray(servo["center"][:k]) + np.asarray(servo["sign"][:k]) * servo["us_per_rad"] * theta[:, :k]
+    return np.floor(np.clip(us, servo["min_us"], servo["max_us"]) + 0.5)
+
+
+def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float) -> dict:
+    """Run the built sketch in simavr and compare its servo pulses with the JAX rollout.
+
+    Step k of the sketch ends about (k - 1) T after setup and sets the pulses of the
+    frames after it; a pulse is matched with the nearest of three candidate steps,
+    since setup's length and the 20 ms frames are not aligned with the steps.
+    """
+    import jax
+
+    from cpgjax import network
+
+    gcc = _tool("gcc", "gcc")
+    cflags = _run([_tool("pkg-config", "pkg-config"), "--cflags", "--libs", "simavr"], "pkg-config simavr", tmp).split()
+    src = tmp / "simpulse.c"
+    src.write_text(resources.files("cpgjax.export").joinpath("templates", "check", "simpulse.c").read_text())
+    _run([gcc, "-O2", "-o", str(tmp / "simpulse"), str(src), *cflags, "-lelf"], "simpulse build", tmp)
+    pins = manifest["servo"]["pins"]
+    if not pins:
+        return {"sketch_pulses": 0}
+    cycles = int(seconds * F_CPU)
+    out = _run([str(tmp / "simpulse"), str(elf), str(cycles), *[_port_bit(p) for p in pins]], "simavr sketch run", tmp)
+    pulses = np.array([[int(v) for v in ln.split()] for ln in out.splitlines() if re.match(r"\d+ \d+ \d+$", ln)])
+    if len(pulses) == 0:
+        raise FirmwareCheckError("the sketch produced no servo pulses in simavr")
+    cfg = manifest["configs"][0]
+    n_steps = int(seconds / cfg.T) + 2
+    with jax.enable_x64(True):
+        theta = np.asarray(network.rollout(cfg.params, cfg.init, cfg.T, n_steps).theta)
+    want = expected_pulses_us(manifest, theta)
+    t0 = pulses[:, 1].min()  # the first frame starts right after setup
+    errs, periods = [], []
+    for ch in range(len(pins)):
+        mine = pulses[pulses[:, 0] == ch]
+        periods += list(np.diff(mine[:, 1]) / F_CPU)
+        for _, start, width in mine:
+            k = int((start - t0) / F_CPU / cfg.T) + 1
+            cand = want[max(k - 1, 0) : k + 2, ch]
+            errs.append(float(np.min(np.abs(width / (F_CPU / 1e6) - cand))))
+    return {
+        "sketch_pulses": int(len(pulses)),
+        "sketch_servo_max_err_us": max(errs),
+        "sketch_frame_ms_min": float(np.min(periods) * 1e3),
+        "sketch_frame_ms_max": float(np.max(periods) * 1e3),
+        "sketch_pulse_us_range": [float(pulses[:, 2].min() / 16), float(pulses[:, 2].max() / 16)],
+    }
+
+
 def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: bool = True, sketch: bool = True,
-                   keep: str | None = None) -> dict:
+                   sketch_seconds: float = 3.0, keep: str | None = None) -> dict:
     """Build and run an export folder; return the figures as a dict (JSON-ready).
 
     Raises:
@@ -261,8 +325,10 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
         if sketch:
             if shutil.which("arduino-builder") and Path(ARDUINO_HARDWARE[0]).is_dir():
                 info = build_sketch(folder, tmp / "sketch")
-                info.pop("sketch_elf")
+                elf = Path(info.pop("sketch_elf"))
                 result.update(info)
+                if avr:
+                    result.update(run_sketch(manifest, elf, tmp, sketch_seconds))
             else:
                 result["sketch"] = "not built: install arduino-builder and arduino-core-avr"
     finally:

@@ -10,6 +10,9 @@
 
 #define FRAME_TICKS 40000U /* 20 ms at 2 MHz */
 #define TICKS_PER_US 2U
+/* A pulse rises about 40 cycles after the previous one falls, in the same
+ * interrupt, so each would come out 2.5 us short (measured in simavr): lengthen. */
+#define PULSE_TRIM_TICKS 5U
 
 static const uint8_t servo_pins[CPG_N_SERVOS] = CPG_SERVO_PINS;
 static volatile uint8_t *servo_port[CPG_N_SERVOS];
@@ -48,7 +51,7 @@ ISR(TIMER1_COMPA_vect)
         if (channel == 0)
             frame_start = OCR1A;
         *servo_port[channel] |= servo_mask[channel];
-        OCR1A += servo_ticks[channel];
+        OCR1A += servo_ticks[channel] + PULSE_TRIM_TICKS;
     } else {
         OCR1A = frame_start + FRAME_TICKS;
         channel = -1;
@@ -60,7 +63,9 @@ void cpg_servo_begin(void)
     uint8_t k;
     for (k = 0; k < CPG_N_SERVOS; k++) {
         pin_setup(k);
-        servo_ticks[k] = (uint16_t)(((CPG_SERVO_MIN_US + CPG_SERVO_MAX_US) / 2) * TICKS_PER_US);
+        /* Keep a pulse written before begin, so the first frame already has it. */
+        if (servo_ticks[k] == 0)
+            servo_ticks[k] = (uint16_t)(((CPG_SERVO_MIN_US + CPG_SERVO_MAX_US) / 2) * TICKS_PER_US);
     }
     cli();
     TCCR1A = 0;

@@ -13,7 +13,8 @@ extern "C" {
 
 /* Pins (CPG_SERVO_PINS) to outputs, all pulses at the middle of the range, Timer1 on. */
 void cpg_servo_begin(void);
-/* Pulse width of channel ch from the next frame on, microseconds (clamped). */
+/* Pulse width of channel ch from the next frame on, microseconds (clamped); may
+ * be called before cpg_servo_begin to set the first frame's pulses. */
 void cpg_servo_write_us(uint8_t ch, uint16_t us);
 
 #ifdef __cplusplus

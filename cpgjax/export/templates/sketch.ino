@@ -20,8 +20,8 @@ void setup()
 {
     Serial.begin(115200);
     cpg_init(&cpg, 0);
-    cpg_servo_begin();
     write_servos();
+    cpg_servo_begin();
     next_us = micros();
 }
 
