@@ -175,4 +175,5 @@ def simulate(
     _model(model)
     stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations)
     traj = _rollout_jit(stacked, config.init, config.T, n_steps, schedule, method, model)
-    return jax.tree.map(np.asarray, traj)
+    # Time on the host in float64, so that a float32 run still labels samples exactly.
+    return jax.tree.map(np.asarray, traj)._replace(t=np.arange(n_steps + 1) * config.T)
