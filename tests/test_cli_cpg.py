@@ -43,6 +43,14 @@ def test_simulate_from_a_params_file_with_switches_and_kicks(tmp_path, capsys):
     assert out["seconds"] == pytest.approx(30.0) and set(out["final_theta_rad"]) == {"middle", "left", "right"}
 
 
+def _exit_code(argv) -> int:
+    """main's return value, or the code of the SystemExit that argparse raises."""
+    try:
+        return main(argv)
+    except SystemExit as exit_:
+        return exit_.code
+
+
 @pytest.mark.parametrize(
     "argv,message",
     [
@@ -59,14 +67,6 @@ def test_simulate_from_a_params_file_with_switches_and_kicks(tmp_path, capsys):
         (["fly"], "invalid choice"),
     ],
 )
-def _exit_code(argv) -> int:
-    """main's return value, or the code of the SystemExit that argparse raises."""
-    try:
-        return main(argv)
-    except SystemExit as exit_:
-        return exit_.code
-
-
 def test_bad_arguments_exit_2_with_one_line(argv, message, capsys):
     assert _exit_code(argv) == 2
     err = capsys.readouterr().err
