@@ -14,14 +14,14 @@ from pathlib import Path
 
 import pytest
 
+# Subprocesses (CLI tests) inherit the variable, so they share the same cache.
 CACHE_DIR = Path(os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache")))
-os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(CACHE_DIR))
-os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
 
 import jax  # noqa: E402
 
-jax.config.update("jax_compilation_cache_dir", str(CACHE_DIR))
-jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+from cpgjax import cache  # noqa: E402
+
+cache.enable(CACHE_DIR)
 
 ROOT = Path(__file__).resolve().parents[1]
 

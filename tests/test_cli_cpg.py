@@ -86,3 +86,15 @@ def test_bad_params_file_exit_2_and_nothing_written(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"cpgjax simulate: error: {bad}: field 'w' must be 3x3, got 2x2"
     assert "Traceback" not in proc.stderr and not csv.exists()
+
+
+def test_compilation_cache_location_is_configurable(monkeypatch, tmp_path):
+    from cpgjax import cache
+
+    monkeypatch.setenv("CPGJAX_CACHE_DIR", str(tmp_path / "c"))
+    assert cache.cache_dir() == tmp_path / "c"
+    monkeypatch.setenv("CPGJAX_CACHE_DIR", "off")
+    assert cache.cache_dir() is None
+    monkeypatch.delenv("CPGJAX_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert cache.cache_dir() == tmp_path / "cpgjax" / "jax"

@@ -49,6 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "3")
     parser = build_parser()
     args = parser.parse_args(argv)
+    from cpgjax import cache
+
+    cache.enable()
     try:
         return int(args._run(args) or 0)
     except InputError as err:
