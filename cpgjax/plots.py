@@ -72,3 +72,59 @@ def plot_cpg(path: str | Path, config: CPGConfig, traj: Trajectory, events: Sequ
             ax.axvline(t, color="k", ls="--", lw=0.8)
         ax.grid(alpha=0.3)
     save_figure(fig, path)
+
+
+def plot_run(path: str | Path, run) -> None:
+    """`cpgjax plot`: gait diagram (if contacts), joint traces, phase differences, path (if any).
+
+    Phase differences are relative to the first joint and wrapped to (-pi, pi], in rad.
+    """
+    plt = _figure()
+    panels = ["joints", "phase"] + (["gait"] if run.contact is not None else []) + (["path"] if run.torso_xy is not None else [])
+    heights = {"joints": 2, "phase": 1.2, "gait": 0.25 * max(len(run.feet), 2), "path": 2.5}
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, sum(heights[p] for p in panels) * 1.4 + 0.6),
+                             height_ratios=[heights[p] for p in panels])
+    axes = dict(zip(panels, np.atleast_1d(axes)))
+    ax = axes["joints"]
+    for i, name in enumerate(run.joints):
+        ax.plot(run.t, np.degrees(run.theta[:, i]), label=name)
+    ax.set_ylabel("joint angle (deg)")
+    ax.set_xlabel("time (s)")
+    ax.legend(loc="upper right", ncol=len(run.joints))
+    ax.set_title(f"{run.name or 'run'}: joint traces")
+    ax = axes["phase"]
+    ref = run.phase[:, 0]
+    for i, name in enumerate(run.joints[1:], start=1):
+        ax.plot(run.t, np.angle(np.exp(1j * (run.phase[:, i] - ref))), label=f"φ_{name} − φ_{run.joints[0]}")
+    ax.set_ylim(-np.pi * 1.05, np.pi * 1.05)
+    ax.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi], ["−π", "−π/2", "0", "π/2", "π"])
+    ax.set_ylabel("phase difference (rad)")
+    ax.set_xlabel("time (s)")
+    ax.legend(loc="upper right", ncol=max(1, len(run.joints) - 1))
+    if "gait" in axes:
+        ax = axes["gait"]
+        dt = float(np.median(np.diff(run.t))) if len(run.t) > 1 else 1.0
+        for k, foot in enumerate(run.feet):
+            on = np.asarray(run.contact[:, k], bool)
+            starts = np.flatnonzero(on & ~np.r_[False, on[:-1]])
+            ends = np.flatnonzero(on & ~np.r_[on[1:], False])
+            ax.broken_barh([(run.t[s], run.t[e] - run.t[s] + dt) for s, e in zip(starts, ends)], (k - 0.4, 0.8), color="k")
+        ax.set_yticks(range(len(run.feet)), run.feet)
+        ax.set_xlim(run.t[0], run.t[-1])
+        ax.set_xlabel("time (s)")
+        ax.set_title("gait diagram: black = foot on the ground")
+    if "path" in axes:
+        ax = axes["path"]
+        xy = run.torso_xy
+        ax.plot(xy[:, 0], xy[:, 1])
+        ax.plot(xy[0, 0], xy[0, 1], "go", label="start")
+        ax.plot(xy[-1, 0], xy[-1, 1], "rs", label="end")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.legend(loc="best")
+        ax.set_title("torso path (top view)")
+    for a in axes.values():
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    save_figure(fig, path)

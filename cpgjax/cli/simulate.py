@@ -43,6 +43,7 @@ def add_parser(sub):
     p.add_argument("--perturb", action="append", default=[], metavar="T=JSON", help="add state deltas at T seconds, e.g. 5='{\"phi\": [1,0,0]}' (repeatable)")
     p.add_argument("--csv", metavar="FILE", help="write t (s) and one column per joint (degrees)")
     p.add_argument("--plot", metavar="FILE.png", help="plot joint angles and state variables")
+    p.add_argument("--save", metavar="RUN.npz", help="save the run for `cpgjax plot`")
     return p
 
 
@@ -51,6 +52,7 @@ def run(args) -> int:
 
     check_output_path(args.csv, (".csv",), "--csv")
     check_output_path(args.plot, (".png",), "--plot")
+    check_output_path(args.save, (".npz",), "--save")
     config = load_source(args)
     switches = []
     for text in args.switch:
@@ -69,7 +71,11 @@ def run(args) -> int:
         from cpgjax.plots import plot_cpg
 
         plot_cpg(args.plot, config, traj, events=[s.time for s in switches] + [p.time for p in perturbations])
-    if not args.csv and not args.plot:
+    if args.save:
+        from cpgjax import runs
+
+        runs.save(runs.from_trajectory(config.joints, traj, config.name or ""), args.save)
+    if not (args.csv or args.plot or args.save):
         final = {j: float(v) for j, v in zip(config.joints, traj.theta[-1])}
         sys.stdout.write(json.dumps({"seconds": float(traj.t[-1]), "final_theta_rad": final}) + "\n")
     return 0
