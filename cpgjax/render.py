@@ -1,0 +1,87 @@
+"""Video of a rollout with MuJoCo's offscreen renderer.
+
+On a machine without a screen MuJoCo needs an offscreen GL: OSMesa (``libosmesa6``)
+on a CPU, EGL on a GPU. :func:`configure_gl` picks OSMesa when nothing is set and
+there is no display; it must run before ``mujoco`` is first imported, which is why
+the CLI calls it first thing.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from cpgjax._io import atomic_write_bytes
+from cpgjax.errors import InputError
+
+SUFFIXES = (".mp4", ".gif")
+
+
+def configure_gl() -> None:
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "osmesa"
+    if os.environ.get("MUJOCO_GL") == "osmesa":
+        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+
+
+def render_frames(model, qpos: np.ndarray, width: int = 480, height: int = 360, distance: float = 0.45,
+                  track_body: int = 1) -> np.ndarray:
+    """RGB frames (n, height, width, 3) of ``qpos`` samples, a camera following ``track_body``."""
+    configure_gl()
+    import mujoco
+
+    data = mujoco.MjData(model)
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = track_body
+    camera.distance = distance
+    camera.elevation = -25.0
+    camera.azimuth = 135.0
+    frames = np.empty((len(qpos), height, width, 3), np.uint8)
+    renderer = mujoco.Renderer(model, height, width)
+    try:
+        for k, q in enumerate(qpos):
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera)
+            frames[k] = renderer.render()
+    finally:
+        # Without an explicit close, the GL context is torn down at exit with a ctypes error.
+        renderer.close()
+    return frames
+
+
+def write_video(frames: np.ndarray, path: str | Path, fps: float) -> None:
+    """Write frames as MP4 (Debian's ffmpeg, H.264) or GIF (Pillow), atomically."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f) for f in frames]
+        buf = io.BytesIO()
+        images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0)
+        atomic_write_bytes(path, buf.getvalue())
+        return
+    if suffix != ".mp4":
+        raise InputError(f"--out must end with .mp4 or .gif, got '{path}'")
+    ffmpeg = shutil.which("ffmpeg")
+    if ffmpeg is None:
+        raise InputError("writing .mp4 needs ffmpeg (apt-get install ffmpeg), or write a .gif")
+    n, h, w, _ = frames.shape
+    tmp = path.with_name(f".{path.name}.tmp.mp4")
+    cmd = [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}",
+           "-i", "-", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-movflags", "+faststart", str(tmp)]
+    try:
+        proc = subprocess.run(cmd, input=frames.tobytes(), capture_output=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"ffmpeg failed: {proc.stderr.decode(errors='replace').strip()}")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
