@@ -22,7 +22,7 @@ from cpgjax.export.check import firmware_check  # noqa: E402
 
 KEYS = ("host_max_err_rad", "avr_max_err_rad", "host_avr_max_diff_rad", "avr_cycles_per_step", "avr_cycles_per_step_mean",
         "avr_ms_per_step", "flash_bytes", "ram_bytes", "stack_bytes_cpg_step", "sketch_flash_bytes", "sketch_ram_bytes",
-        "estimated_cycles_per_step")
+        "sketch_servo_max_err_us", "estimated_cycles_per_step")
 
 
 def _avr_gcc_version() -> str:

@@ -128,6 +128,28 @@ def test_avr_tables_are_in_flash(hexapod_check, tmp_path):
         assert ".progmem" in line, line
 
 
+def test_fixed_tables_are_in_flash(salamander_check, tmp_path):
+    out, _ = salamander_check
+    obj = tmp_path / "cpg.o"
+    subprocess.run(["avr-gcc", "-mmcu=atmega328p", "-Os", "-std=gnu99", "-c", "-I", str(out), str(out / "cpg.c"), "-o", str(obj)], check=True)
+    table = subprocess.run(["avr-objdump", "-t", str(obj)], capture_output=True, text=True, check=True).stdout
+    for sym in ("cpg_gaits", "cpg_inits", "cpg_edges", "cpg_sin_q15"):
+        line = next(ln for ln in table.splitlines() if ln.endswith(" " + sym))
+        assert ".progmem" in line, line
+
+
+def test_exporter_does_not_import_mujoco(tmp_path):
+    code = (
+        "import sys\n"
+        "from cpgjax import gaits\n"
+        "from cpgjax.export import export\n"
+        f"export([gaits.hexapod_gait('forward')], {str(tmp_path / 'fw')!r})\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('mujoco', 'mujoco_mjx')))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "[]"
+
+
 def test_awkward_values_give_a_header_that_compiles(tmp_path):
     cfg = gaits.hexapod_gait("forward")
     odd = cfg.with_params(
