@@ -213,6 +213,14 @@ def test_network_too_big_for_float(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_network_too_slow_even_in_fixed_point(tmp_path):
+    sal = networks.salamander(2.0)
+    full = sal.with_params(w=np.full((20, 20), 1.0) - np.eye(20)).replace(name="full")
+    with pytest.raises(ExportError, match="380 couplings needs about .* cycles per update in fixed mode"):
+        export([full], tmp_path / "full", fixed_point=True)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_network_too_big_for_ram(tmp_path):
     n = 40
     z = np.zeros(n)
