@@ -71,6 +71,37 @@ def test_sketch_drives_the_servos_in_simavr(hexapod_check):
     assert lo < 1300 and hi > 1700  # the legs swing: r ramps up to 40 degrees
 
 
+def test_float_phases_stay_wrapped_and_accurate_for_an_hour(hexapod_check, tmp_path, x64):
+    """One hour of 10 ms steps on the host. Phases stay in [-pi, pi) and keep the
+    gait's locked differences to 1e-5 rad; unwrapped float phases (~2.3e4 rad) would
+    only resolve 2e-3 rad and give -1.5625 for -pi/2. The common phase drifts (float32
+    rounding of each step, ~3e-7 relative), which moves theta by under 5e-3 rad."""
+    from cpgjax import network
+
+    out, _ = hexapod_check
+    steps = 360_000
+    src = tmp_path / "hour.c"
+    src.write_text(
+        '#include "cpg.h"\n#include <math.h>\n#include <stdio.h>\n'
+        "int main(void) { cpg_t c; long k; int i; float m = 0.0f; cpg_init(&c, 0);\n"
+        f"  for (k = 0; k < {steps}L; k++) {{ cpg_step(&c); for (i = 0; i < CPG_N; i++) if (fabsf(c.phi[i]) > m) m = fabsf(c.phi[i]); }}\n"
+        '  printf("%.9g %.9g %.9g %.9g %.9g %.9g %.9g\\n", (double)m, (double)c.phi[0], (double)c.phi[1], (double)c.phi[2],'
+        " (double)c.theta[0], (double)c.theta[1], (double)c.theta[2]); return 0; }\n"
+    )
+    exe = tmp_path / "hour"
+    subprocess.run(["gcc", *HOST_CFLAGS, "-O2", "-I", str(out), str(src), str(out / "cpg.c"), "-lm", "-o", str(exe)], check=True)
+    values = list(map(float, subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()))
+    max_phi, phi, theta = values[0], np.array(values[1:4]), np.array(values[4:7])
+    assert max_phi <= math.pi + 1e-6
+    wrap = lambda a: (a + math.pi) % (2 * math.pi) - math.pi  # noqa: E731
+    # forward: left lags the middle by pi/2, right leads it by pi/2
+    assert abs(wrap(phi[1] - phi[0]) + math.pi / 2) < 1e-5
+    assert abs(wrap(phi[2] - phi[0]) - math.pi / 2) < 1e-5
+    fwd = gaits.hexapod_gait("forward")
+    ref = np.asarray(network.rollout(fwd.params, fwd.init, fwd.T, steps).theta[-1])
+    assert np.max(np.abs(theta - ref)) < 5e-3
+
+
 def test_float_gait_switch_matches_python_schedule(hexapod_check):
     _, r = hexapod_check
     switch = [k for k, run in enumerate(r["runs"]) if run["kind"] == "switch"]
