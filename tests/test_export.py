@@ -252,6 +252,14 @@ def test_network_too_slow_even_in_fixed_point(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_too_many_gaits_for_flash(tmp_path):
+    fwd = gaits.hexapod_gait("forward")
+    many = [fwd.replace(name=f"g{k}") for k in range(200)]
+    with pytest.raises(ExportError, match="B of tables in flash"):
+        export(many, tmp_path / "many")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_network_too_big_for_ram(tmp_path):
     n = 40
     z = np.zeros(n)

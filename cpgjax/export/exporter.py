@@ -48,6 +48,10 @@ COST = {
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
 }
 
+# Flash the tables may take: the BT board leaves 28,672 B for a sketch, and the
+# code, the Arduino core and Serial take about 8 KB of it (sketch_flash_bytes).
+FLASH_BUDGET_BYTES = 20 * 1024
+
 # ATmega328P Arduino pins: 0 and 1 are the serial port.
 SERVO_PIN_RANGE = range(2, 20)
 MAX_SERVOS = 8  # pulses one after another on Timer1: 8 x 2.4 ms fit one 20 ms frame
@@ -118,6 +122,14 @@ def estimate_ram(n: int) -> int:
     return (24 * n + 1) + 4 * n + 64
 
 
+def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int) -> int:
+    """Bytes of the gait, init and (fixed point) edge and sine tables."""
+    init = 20 * n
+    if mode == "float":
+        return n_gaits * (4 * (2 * n * n + 3 * n + 2) + init)
+    return n_gaits * (12 * n + 2 * (n + 1) + 8 + init) + 7 * edges + 514
+
+
 def _edges(config: CPGConfig) -> int:
     return int(np.count_nonzero(np.asarray(config.params.w)))
 
@@ -169,6 +181,12 @@ def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
         raise ExportError(
             f"network of {n} oscillators with {max(_edges(c) for c in configs)} couplings needs about {cycles} cycles "
             f"per update in {mode} mode, over the budget of {budget} ({TIME_BUDGET_FRACTION:g} of T = {T:g} s at 16 MHz){hint}"
+        )
+    flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs))
+    if flash > FLASH_BUDGET_BYTES:
+        raise ExportError(
+            f"{len(configs)} gaits of {n} oscillators need about {flash} B of tables in flash, over the budget of "
+            f"{FLASH_BUDGET_BYTES} B{hint}"
         )
     ram = estimate_ram(n)
     if ram > RAM_BUDGET_BYTES:
