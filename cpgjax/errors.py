@@ -10,6 +10,11 @@ class ParamsError(InputError):
     """A params file or params object is malformed."""
 
 
+class ExportError(InputError):
+    """A network cannot be exported to firmware: a bad name, a value the chosen number
+    format cannot hold, or a network too big for the board's RAM or time budget."""
+
+
 class ModelError(InputError):
     """A robot model (MJCF) cannot be used as asked: a missing actuator, a CPG step that
     is not a whole number of physics steps, a feature MJX cannot run."""
