@@ -31,7 +31,6 @@ from typing import NamedTuple, Sequence
 
 import jax
 import jax.numpy as jnp
-import mujoco
 import numpy as np
 
 from cpgjax import network, objectives
@@ -48,7 +47,8 @@ DEFAULT_T = 0.01  # s, the seed's CPG step
 
 
 def _mjx():
-    # Imported lazily: importing MJX prints a warning about Warp and costs a second.
+    # Imported lazily: importing MJX prints a warning about Warp and costs a second, and
+    # MuJoCo must not be imported before cpgjax.render.configure_gl has chosen a GL.
     from mujoco import mjx
 
     return mjx
@@ -115,7 +115,9 @@ def _whole_steps(seconds: float, T: float, what: str) -> int:
     return n
 
 
-def _name(m: mujoco.MjModel, objtype, i: int) -> str:
+def _name(m, objtype, i: int) -> str:
+    import mujoco
+
     return mujoco.mj_id2name(m, objtype, i) or f"#{i}"
 
 
@@ -127,6 +129,8 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
         model has), ``T`` is not a whole number of physics steps, or MJX cannot run
         the model.
     """
+    import mujoco
+
     source = source or robot.mjcf
     dt = float(m.opt.timestep)
     substeps = int(round(T / dt))
@@ -197,6 +201,8 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
 
 
 def load_model(path) -> mujoco.MjModel:
+    import mujoco
+
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as err:

@@ -11,11 +11,15 @@ import sys
 
 import jax
 import jax.numpy as jnp
-import mujoco
 import numpy as np
 import pytest
 
-from cpgjax import gaits, network, robots, sim
+from cpgjax import gaits, network, render, robots, sim
+
+# MuJoCo picks its GL backend on first import; choose it before this module imports it,
+# or test_render (collected after this module) cannot render offscreen.
+render.configure_gl()
+import mujoco  # noqa: E402
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGState
 
