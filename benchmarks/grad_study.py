@@ -32,7 +32,7 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=1.0)
     ap.add_argument("--starts", type=int, default=32)
     ap.add_argument("--x64", action="store_true")
-    ap.add_argument("--solref", type=float, nargs="*", default=[0.03])
+    ap.add_argument("--solref", type=float, nargs="*", default=[None], help="contact time constant(s), s; default the MJCF's")
     ap.add_argument("--solimp", type=str, nargs="*", default=["model"],
                     help="contact solimp 'dmin,dmax,width' per variant, or 'model' for the MJCF's")
     ap.add_argument("--h", type=float, nargs="*", default=[0.01, 0.03, 0.1])
@@ -82,10 +82,10 @@ def main(argv=None):
     variants = [(r, i) for r in a.solref for i in a.solimp]
     for solref, solimp in variants:
         mx = plant.mjx_model
-        fields = {"pair_solref": mx.pair_solref.at[:, 0].set(solref)}
+        fields = {} if solref is None else {"pair_solref": mx.pair_solref.at[:, 0].set(solref)}
         if solimp != "model":
             fields["pair_solimp"] = mx.pair_solimp.at[:, :3].set(jnp.asarray([float(v) for v in solimp.split(",")], mx.pair_solimp.dtype))
-        model = mx.tree_replace(fields)
+        model = mx.tree_replace(fields) if fields else mx
         for name in a.points.split(","):
             p = pts[name]
             t0 = time.time()

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from cpgjax import gaits, network, render, robots, sim
+from cpgjax import gaits, network, objectives, render, robots, sim
 
 # MuJoCo picks its GL backend on first import; choose it before this module imports it,
 # or test_render (collected after this module) cannot render offscreen.
@@ -262,3 +262,58 @@ def test_pushes_and_kicks_are_events(plant):
     assert sim.build_events(plant, 100) is None
     with pytest.raises(InputError, match=r"push at t = 2 s is after the end of the run \(1 s\)"):
         sim.build_events(plant, 100, [sim.Push(2.0, 0.1, (0, 0, 0))])
+
+
+# --------------------------------------------------------------------------- events and model fields
+
+
+@pytest.fixture(scope="module")
+def varied(plant):
+    """Forward gait, warmed up, 1 s: friction (a vmapped model field) and a sideways push
+    (an event array) varied in one compiled program."""
+    cfg = ROBOT.gait("forward")
+    params = sim._as_params(cfg.params, jnp.float32)
+    init = sim.warm_up(params, CPGState(*(jnp.asarray(a, jnp.float32) for a in cfg.init)), plant.T, 1000)
+    n = plant.steps(1.0)
+    quiet = sim.build_events(plant, n, perturbations=[network.Perturbation(0.0, {"phi": [0.0, 0.0, 0.0]})])
+    pushed = sim.build_events(plant, n, [sim.Push(0.3, 0.1, (0.0, 0.5, 0.0))])
+    events = jax.tree.map(lambda a, b: jnp.stack([jnp.asarray(a, jnp.float32), jnp.asarray(b, jnp.float32)]), quiet, pushed)
+
+    @jax.jit
+    def run(mu, mass_scale, ev):
+        mx = plant.mjx_model
+        model = mx.tree_replace({"pair_friction": mx.pair_friction.at[:, :2].set(mu[:, None]),
+                                 "body_mass": mx.body_mass * mass_scale})
+        d0 = sim.initial_data(plant, network.output(init), model)
+        _, _, out = sim.rollout(plant, params, init, d0, n, ev, model, remat=False)
+        return objectives.forward_progress(out), objectives.lateral_drift(out)
+
+    # Friction per foot pair (lf, lb, rf, rb, ml, mr). Scaling all of it changes little: the
+    # stance feet's grip and the drag of the middle foot (it slides with the body) scale together.
+    side_slips = (0.02, 0.02, 0.02, 0.02, 0.6, 0.6)
+    cases = {"base": ((0.6,) * 6, 1.0, 0), "push": ((0.6,) * 6, 1.0, 1), "slippery": (side_slips, 1.0, 0),
+             "all_slippery": ((0.1,) * 6, 1.0, 0), "middle_slips": ((0.6,) * 4 + (0.02, 0.02), 1.0, 0), "heavy": ((0.6,) * 6, 1.5, 0)}
+    mu = jnp.asarray([c[0] for c in cases.values()], jnp.float32)
+    ms = jnp.asarray([c[1] for c in cases.values()], jnp.float32)
+    ev = jax.tree.map(lambda a: a[jnp.asarray([c[2] for c in cases.values()])], events)
+    fwd, lat = jax.vmap(run)(mu, ms, ev)
+    return {k: (float(fwd[i]), float(lat[i])) for i, k in enumerate(cases)}
+
+
+def test_push_moves_the_robot_sideways(varied):
+    (f0, l0), (f1, l1) = varied["base"], varied["push"]
+    assert l1 - l0 > 0.005, (l0, l1)  # 0.5 N for 0.1 s to the left on a 47 g robot
+    assert f1 > 0.02  # and it keeps walking
+
+
+def test_friction_and_mass_are_vmappable_model_fields(varied):
+    f0, _ = varied["base"]
+    fs, _ = varied["slippery"]
+    fh, _ = varied["heavy"]
+    fa, _ = varied["all_slippery"]
+    fm, _ = varied["middle_slips"]
+    assert f0 > 0.03
+    assert fs < 0.7 * f0, (fs, f0)  # stance feet slip against the dragged middle foot
+    assert fm > 1.3 * f0, (fm, f0)  # the dragged middle foot no longer brakes
+    assert abs(fa - f0) < 0.2 * f0, (fa, f0)
+    assert fh != f0
