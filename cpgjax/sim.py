@@ -247,6 +247,9 @@ class SimOut(NamedTuple):
       power: (n,) actuator mechanical power |torque x speed|, W, mean over substeps.
       theta: (n, N) CPG set-points, rad.
       ctrl: (n, N) actuator controls after sign, offset and clamp, rad.
+      phase: (n, N) CPG phases, rad.
+      contact: (n, F) foot touching the floor (``plant.foot_geoms`` order).
+      qpos: (n, nq) generalised positions, for rendering and parity checks.
     """
 
     pos: jax.Array
@@ -255,6 +258,9 @@ class SimOut(NamedTuple):
     power: jax.Array
     theta: jax.Array
     ctrl: jax.Array
+    phase: jax.Array
+    contact: jax.Array
+    qpos: jax.Array
 
 
 def controls(plant: Plant, theta):
@@ -349,7 +355,10 @@ def rollout(
         d = d.replace(ctrl=ctrl)
         d, p = jax.lax.scan(physics, d, None, length=plant.substeps)
         pos, heading, up_z = _pose(plant, d.qpos)
-        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl)
+        feet = plant.foot_geoms
+        # geom_xpos is from the last substep's kinematics, one substep behind qpos.
+        touch = d.geom_xpos[feet, 2] - model.geom_size[feet, 0] < 0.0
+        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, state.phi, touch, d.qpos)
 
     if remat:
         body = jax.checkpoint(body)
@@ -371,7 +380,7 @@ def rollout(
         (state, d), ys = jax.lax.scan(outer, (cpg, data), xs_c, length=n_chunks)
         ys = jax.tree.map(lambda a: a.reshape((n_steps,) + a.shape[2:]), ys)
     pos0, heading0, up0 = _pose(plant, data.qpos)
-    pos, heading, up_z, power, theta, ctrl = ys
+    pos, heading, up_z, power, theta, ctrl, phase, contact, qpos = ys
     out = SimOut(
         pos=jnp.concatenate([pos0[None], pos]),
         heading=jnp.concatenate([heading0[None], heading]),
@@ -379,6 +388,9 @@ def rollout(
         power=power,
         theta=theta,
         ctrl=ctrl,
+        phase=phase,
+        contact=contact,
+        qpos=qpos,
     )
     return state, d, out
 
@@ -609,3 +621,22 @@ def grad(robot: Robot, config: CPGConfig, seconds: float, seed: int = 0, objecti
 
 def _value_and_grad(f):
     return jax.jit(jax.value_and_grad(f))
+
+
+def foot_names(plant: Plant) -> tuple[str, ...]:
+    import mujoco
+
+    return tuple(_name(plant.mj_model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in plant.foot_geoms)
+
+
+def to_run(plant: Plant, config: CPGConfig, outputs: SimOut, start: int = 0):
+    """One start of an evaluation as a :class:`cpgjax.runs.Run` (for ``cpgjax plot``);
+    time counts from the end of the warm-up."""
+    from cpgjax import runs
+
+    pick = jax.tree.map(lambda a: np.asarray(a[start]), outputs)
+    n = len(pick.theta)
+    return runs.Run(
+        joints=tuple(config.joints), t=np.arange(1, n + 1) * plant.T, theta=pick.theta, phase=pick.phase,
+        feet=foot_names(plant), contact=pick.contact, torso_xy=pick.pos[1:, :2], name=config.name or "",
+    )

@@ -230,9 +230,9 @@ def _cli(*args):
     return subprocess.run([sys.executable, "-m", "cpgjax", *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
 
 
-def test_cli_evaluate_json_is_deterministic_and_walks():
+def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):
     args = ("evaluate", "--robot", "hexapod3", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
-    r = _cli(*args)
+    r = _cli(*args, "--save", str(tmp_path / "run.npz"))
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
     for key in ("forward_m", "lateral_m", "yaw_rad", "fell", "objective", "physics_steps"):
@@ -243,6 +243,14 @@ def test_cli_evaluate_json_is_deterministic_and_walks():
     assert out["physics_steps"] == 2 * 50 * 2
     again = json.loads(_cli(*args).stdout.strip().splitlines()[-1])
     assert again["objective"] == out["objective"]
+    from cpgjax import runs
+
+    run = runs.load(tmp_path / "run.npz")
+    assert run.feet == ("foot_lf", "foot_lb", "foot_rf", "foot_rb", "foot_ml", "foot_mr")
+    assert run.contact.shape == (50, 6) and run.torso_xy.shape == (50, 2)
+    # Tripods: while the left front foot is down with the right middle, the right front is up.
+    both = run.contact[:, 0] & run.contact[:, 2]
+    assert both.mean() < 0.35, both.mean()
 
 
 def test_cli_errors_are_one_line_exit_2(tmp_path):

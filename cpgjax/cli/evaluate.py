@@ -43,6 +43,8 @@ def add_parser(sub):
                    help="push the torso with a world-frame force (N) from T for DUR seconds (repeatable)")
     p.add_argument("--perturb", action="append", default=[], metavar="T=JSON",
                    help="add CPG state deltas at T seconds of the physics run, e.g. 1='{\"phi\": [1,0,0]}' (repeatable)")
+    p.add_argument("--save", metavar="RUN.npz", help="save the first start's run (joints, phases, contacts, torso path) for `cpgjax plot`")
+    p.add_argument("--video", metavar="FILE", help="render the first start to .mp4 or .gif")
     return p
 
 
@@ -56,15 +58,34 @@ def load_robot_source(args):
 
 
 def run(args) -> int:
+    from cpgjax import render
+
+    render.configure_gl()  # before anything imports MuJoCo
     from cpgjax import network, sim
+    from cpgjax.cli.common import check_output_path
     from cpgjax.cli.simulate import _perturb
 
+    check_output_path(args.save, (".npz",), "--save")
+    check_output_path(args.video, render.SUFFIXES, "--video")
     robot, config = load_robot_source(args)
+    want = bool(args.save or args.video)
     result = sim.evaluate(
         robot, config, args.seconds, seed=args.seed, objective=args.objective, n_starts=args.starts,
         warmup=args.warmup, pushes=[_push(t) for t in args.push],
-        perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb],
+        perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb], return_outputs=want,
     )
+    if want:
+        outputs = result.pop("outputs")
+        plant = sim.load_plant(robot, float(config.T))
+        if args.save:
+            from cpgjax import runs
+
+            runs.save(sim.to_run(plant, config, outputs), args.save)
+        if args.video:
+            fps = 25.0
+            every = max(1, int(round(1 / (fps * plant.T))))
+            frames = render.render_frames(plant.mj_model, outputs.qpos[0][::every], 320, 240, track_body=plant.torso)
+            render.write_video(frames, args.video, 1 / (every * plant.T))
     result = {"robot": robot.name, "source": config.name or args.params, **result}
     sys.stdout.write(json.dumps(result) + "\n")
     return 0
