@@ -141,14 +141,16 @@ def _run_c_60s(plant, config, seconds=60.0):
     return d
 
 
-# Across the optimiser's bounds: 0.5-3 Hz and amplitudes up to the joint ranges.
+# Corners of the optimiser's bounds (optimize/hexapod-*.toml): omega 1-12 rad/s, R middle
+# 0.05-0.35 rad, R sides 0.2-0.8 rad, X -0.2..0.2 rad, any phase bias.
 EXTREMES = [
-    ("forward", np.pi, 1.0),
-    ("forward", 6 * np.pi, 1.0),
-    ("cw", 6 * np.pi, 1.0),
-    ("forward", 2 * np.pi, 1.5),
-    ("ccw", 6 * np.pi, 1.5),
-    ("backward", np.pi, 1.5),
+    # gait, omega, R middle, R sides, X (all joints), phase bias on left<middle and right<middle
+    ("forward", 1.0, 0.35, 0.8, 0.2, None),
+    ("forward", 12.0, 0.35, 0.8, -0.2, None),
+    ("cw", 12.0, 0.35, 0.8, 0.2, None),
+    ("ccw", 12.0, 0.05, 0.2, 0.0, None),
+    ("backward", 1.0, 0.05, 0.8, -0.2, None),
+    ("forward", 12.0, 0.35, 0.8, 0.0, (3.0, -2.0)),
 ]
 
 
@@ -161,10 +163,13 @@ def test_every_gait_is_stable_for_60_s(plant, gait):
     assert 0.02 < d.qpos[2] < 0.05  # torso still at walking height
 
 
-@pytest.mark.parametrize("gait,omega,scale", EXTREMES)
-def test_stable_across_bounds(plant, gait, omega, scale):
+@pytest.mark.parametrize("gait,omega,r_mid,r_side,x,bias", EXTREMES)
+def test_stable_across_bounds(plant, gait, omega, r_mid, r_side, x, bias):
     config = gaits.hexapod_gait(gait, omega=omega)
-    config = config.with_params(R=np.minimum(np.asarray(config.params.R) * scale, plant.hi))
+    phi = np.array(config.params.phi)
+    if bias is not None:
+        phi[1, 0], phi[2, 0] = bias
+    config = config.with_params(R=np.array([r_mid, r_side, r_side]), X=np.full(3, x), phi=phi)
     d = _run_c_60s(plant, config)
     assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
     warnings = {mujoco.mjtWarning(i).name: d.warning[i].number for i in range(len(d.warning)) if d.warning[i].number}
