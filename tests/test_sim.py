@@ -110,8 +110,8 @@ def _replay_c(m, qpos0, ctrl, substeps):
     return np.array(pos), d
 
 
-PARITY_SECONDS = 0.5
-PARITY_TOL_M = 2e-3  # torso position, m: float32 MJX vs float64 C through contact
+PARITY_SECONDS = 1.0
+PARITY_TOL_M = 2e-4  # torso position, m: float32 MJX vs float64 C (measured 2e-5 over 2 s)
 
 
 @pytest.mark.parametrize("gait", ["forward", "cw"])

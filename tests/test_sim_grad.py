@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from cpgjax import robots, sim
+from cpgjax import network, objectives, robots, sim
 
 ROBOT = robots.get_robot("hexapod3")
 SECONDS = 1.0
@@ -86,3 +86,34 @@ def test_evaluate_prints_the_objective_that_grad_differentiates(checked):
     res = sim.evaluate(ROBOT, ROBOT.gait("forward"), SECONDS, seed=0, n_starts=STARTS)
     assert res["objective"] == pytest.approx(results["forward"][0], rel=1e-4, abs=1e-6)
     assert res["physics_steps"] == STARTS * 100 * 2
+
+
+@pytest.mark.slow
+def test_gradient_through_model_fields_and_initial_state():
+    """jax.grad reaches model fields (friction of stance vs dragged feet) and the initial
+    CPG state through the rollout, with the signs the mechanism implies."""
+    plant = sim.load_plant(ROBOT)
+    cfg = ROBOT.gait("forward")
+    params = sim._as_params(cfg.params, jnp.float32)
+    warm = sim.warm_up(params, sim.CPGState(*(jnp.asarray(a, jnp.float32) for a in cfg.init)), plant.T, 1000)
+    shifts = sim.phase_shifts(0, 4)
+    n = plant.steps(0.5)
+    side = jnp.asarray([1.0, 1.0, 1.0, 1.0, 0.0, 0.0], jnp.float32)
+
+    def progress(mu_side, mu_mid, dphi_left):
+        mx = plant.mjx_model
+        mu = side * mu_side + (1 - side) * mu_mid
+        model = mx.tree_replace({"pair_friction": mx.pair_friction.at[:, :2].set(mu[:, None])})
+
+        def one(shift):
+            s = warm._replace(phi=warm.phi - warm.phi[0] + shift + jnp.asarray([0.0, 1.0, 0.0]) * dphi_left)
+            d0 = sim.initial_data(plant, network.output(s), model)
+            return objectives.forward_progress(sim.rollout(plant, params, s, d0, n, None, model)[2])
+
+        return jnp.mean(jax.vmap(one)(shifts))
+
+    g_side, g_mid, g_phase = jax.jit(jax.grad(progress, argnums=(0, 1, 2)))(0.6, 0.6, 0.0)
+    assert np.isfinite([g_side, g_mid, g_phase]).all()
+    assert g_mid < 0  # the middle foot slides with the body: more friction brakes it
+    assert g_side > 0  # the stance feet push: more grip, more progress
+    assert g_phase != 0
