@@ -117,3 +117,39 @@ def test_gradient_through_model_fields_and_initial_state():
     assert g_mid < 0  # the middle foot slides with the body: more friction brakes it
     assert g_side > 0  # the stance feet push: more grip, more progress
     assert g_phase != 0
+
+
+@pytest.mark.slow
+def test_cli_grad_matches_finite_differences_of_cli_evaluate(tmp_path, checked):
+    """The issue's contract: FD of `cpgjax evaluate`'s objective checks `cpgjax grad`.
+    Same settings as the fixture, so both commands reuse its compiled programs."""
+    import json
+    import subprocess
+    import sys
+
+    from cpgjax import params as params_io
+
+    from conftest import ROOT
+
+    h = 0.03
+    cfg = ROBOT.gait("forward")
+    files = {}
+    for name, d in (("0", 0.0), ("p", h), ("m", -h)):
+        files[name] = tmp_path / f"{name}.json"
+        params_io.save(cfg.with_params(omega=np.asarray(cfg.params.omega) + d), files[name])
+    common = ("--robot", "hexapod3", "--seconds", str(SECONDS), "--starts", str(STARTS), "--seed", "0", "--json")
+
+    def cli(*args):
+        r = subprocess.run([sys.executable, "-m", "cpgjax", *args], cwd=ROOT, capture_output=True, text=True, timeout=900)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+    g = cli("grad", "--params", str(files["0"]), *common)
+    assert set(g["grad"]) == {"omega", "w", "phi", "R", "X"}
+    assert np.shape(g["grad"]["w"]) == (3, 3) and np.shape(g["grad"]["omega"]) == (3,)
+    fp = cli("evaluate", "--params", str(files["p"]), *common)["objective"]
+    fm = cli("evaluate", "--params", str(files["m"]), *common)["objective"]
+    fd = (fp - fm) / (2 * h)  # along (1, 1, 1): all three frequencies together
+    ad = float(np.sum(g["grad"]["omega"]))
+    assert abs(fd / ad - 1) < TOL, (fd, ad)
+    assert g["objective"] == pytest.approx(checked[0]["forward"][0], rel=1e-5)
