@@ -1,0 +1,205 @@
+"""Batched MJX rollouts and gradients at scale, side by side with MuJoCo C (issue 7).
+
+In one run on one machine, for each batch size:
+  (a) forward physics steps per second of the batched hexapod objective,
+  (b) gradient (forward plus backward) physics steps per second,
+  (c) peak device memory,
+and once: (d) MuJoCo C's multithreaded ``mujoco.rollout`` on all CPU cores with the same
+model and the same open-loop controls (the CPG has no feedback, so its set-points can be
+computed first), its forward steps per second, and what one central finite-difference
+gradient of the same objective costs with it.
+
+    python benchmarks/gpu_scale.py --batch 1024 4096 8192 16384 32768     # on the GPU
+    python benchmarks/gpu_scale.py --batch 16 64 --seconds 0.5            # CPU smoke run
+
+Records ``{name, kind, device, batch, steps_per_s, peak_mem_bytes, speedup_vs_mujoco_fd,
+date}`` (plus context) go to benchmarks/results.json; ``--table`` rewrites the table in
+benchmarks/README.md from all gpu_scale records.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+
+from _results import RESULTS, record  # noqa: E402
+
+# omega (3) + w (9) + phi (9): what `cpgjax grad` differentiates that a search moves most.
+FD_PARAMS = 21
+
+
+def _device_name() -> str:
+    import jax
+
+    d = jax.devices()[0]
+    return f"{jax.default_backend()}:{getattr(d, 'device_kind', str(d))}"
+
+
+def _peak_bytes() -> int | None:
+    import jax
+
+    stats = jax.devices()[0].memory_stats() or {}
+    return int(stats["peak_bytes_in_use"]) if "peak_bytes_in_use" in stats else None
+
+
+def _best_time(fn, arg, repeats: int) -> tuple[float, float]:
+    import jax
+
+    t0 = time.perf_counter()
+    jax.block_until_ready(fn(arg))
+    compile_s = time.perf_counter() - t0
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn(arg))
+        best = min(best, time.perf_counter() - t0)
+    return compile_s, best
+
+
+def mjx_figures(batches, seconds, repeats, remat, chunk):
+    """Forward and gradient throughput of the objective for each batch (ascending, so the
+    process-wide peak memory after each is that batch's)."""
+    import jax
+    import jax.numpy as jnp
+
+    from cpgjax import robots, sim
+
+    robot = robots.get_robot("hexapod3")
+    params = sim._as_params(robot.gait("forward").params, jnp.float32)
+    out = []
+    for batch in sorted(batches):
+        f = sim.make_objective(robot, seconds, "forward", n_starts=batch, remat=remat, chunk=chunk)
+        for kind, fn in (("forward", jax.jit(f)), ("gradient", jax.jit(jax.value_and_grad(f)))):
+            try:
+                compile_s, best = _best_time(fn, params, repeats)
+            except Exception as err:  # out of memory at the largest batches: say so and go on
+                out.append({"kind": kind, "batch": batch, "error": " ".join(str(err).split())[:240]})
+                print(f"{kind:8s} batch {batch:6d}: failed ({out[-1]['error'][:80]})", flush=True)
+                continue
+            rate = f.physics_steps / best
+            out.append({"kind": kind, "batch": batch, "steps_per_s": rate, "seconds_per_call": best,
+                        "compile_s": round(compile_s, 1), "peak_mem_bytes": _peak_bytes()})
+            print(f"{kind:8s} batch {batch:6d}: {rate / 1e6:7.3f} M steps/s  ({best * 1e3:8.1f} ms/call, "
+                  f"compile {compile_s:5.1f} s, peak {out[-1]['peak_mem_bytes']})", flush=True)
+    return out, f.plant
+
+
+def mujoco_c_figures(plant, seconds, batch, threads):
+    """MuJoCo C on ``threads`` CPU threads, same model, the CPG's set-points as open-loop
+    controls held over each CPG step's physics substeps."""
+    import jax
+    import jax.numpy as jnp
+    import mujoco
+    from mujoco import rollout
+
+    from cpgjax import network, sim
+
+    robot = plant.robot
+    gait = robot.gait("forward")
+    n_cpg = plant.steps(seconds)
+    shifts = np.asarray(sim.phase_shifts(0, batch))
+
+    def theta_of(shift):
+        init = gait.init._replace(phi=jnp.asarray(gait.init.phi) + shift)
+        return network.rollout(gait.params, init, plant.T, n_cpg).theta[1:]
+
+    theta = np.asarray(jax.jit(jax.vmap(theta_of))(jnp.asarray(shifts)))  # (batch, n_cpg, N)
+    ctrl_osc = np.asarray(sim.controls(plant, jnp.asarray(theta)))
+    m = plant.mj_model
+    ctrl = np.zeros((batch, n_cpg, m.nu))
+    ctrl[..., plant.actuators] = ctrl_osc
+    ctrl = np.repeat(ctrl, plant.substeps, axis=1)
+    d0 = sim.initial_data(plant, jnp.asarray(theta[0, 0]))
+    data = mujoco.MjData(m)
+    data.qpos[:] = np.asarray(d0.qpos)
+    mujoco.mj_forward(m, data)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, data, state, spec)
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+    nstep = ctrl.shape[1]
+    rollout.rollout(m, datas, state[None], ctrl[:1, :10])  # warm the pool
+    best = float("inf")
+    for _ in range(2):
+        t0 = time.perf_counter()
+        rollout.rollout(m, datas, np.tile(state, (batch, 1)), ctrl)
+        best = min(best, time.perf_counter() - t0)
+    rate = batch * nstep / best
+    fd_seconds = 2 * FD_PARAMS * best  # central differences: two batched rollouts per parameter
+    print(f"MuJoCo C  batch {batch:6d}: {rate / 1e6:7.3f} M steps/s on {threads} threads; "
+          f"one central-FD gradient ({FD_PARAMS} params) {fd_seconds:.2f} s", flush=True)
+    return {"batch": batch, "steps_per_s": rate, "threads": threads, "seconds_per_rollout": best, "fd_gradient_s": fd_seconds}
+
+
+def write_table(path: Path = Path(__file__).with_name("README.md")) -> None:
+    """The gpu_scale records as a markdown table between markers in benchmarks/README.md."""
+    import json
+
+    recs = [r for r in json.loads(RESULTS.read_text()) if r.get("benchmark") == "gpu_scale" and "steps_per_s" in r]
+    lines = ["| date | device | kind | batch | steps/s | peak memory | x over MuJoCo C FD |", "|---|---|---|---|---|---|---|"]
+    for r in recs:
+        mem = f"{r['peak_mem_bytes'] / 2**30:.2f} GiB" if r.get("peak_mem_bytes") else "-"
+        sp = f"{r['speedup_vs_mujoco_fd']:.0f}" if r.get("speedup_vs_mujoco_fd") else "-"
+        lines.append(f"| {r['date'][:10]} | {r['device']} | {r['kind']} | {r['batch']} | {r['steps_per_s'] / 1e6:.2f} M | {mem} | {sp} |")
+    begin, end = "<!-- gpu_scale:begin -->", "<!-- gpu_scale:end -->"
+    text = path.read_text() if path.exists() else ""
+    block = "\n".join([begin, *lines, end])
+    if begin in text:
+        text = text[: text.index(begin)] + block + text[text.index(end) + len(end):]
+    else:
+        text = text + ("\n" if text else "") + "## MJX at scale (benchmarks/gpu_scale.py)\n\n" + block + "\n"
+    from cpgjax._io import atomic_write_text
+
+    atomic_write_text(path, text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--batch", type=int, nargs="+", default=[1024, 4096, 8192])
+    ap.add_argument("--seconds", type=float, default=1.0, help="physics horizon per rollout, s")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-remat", action="store_true")
+    ap.add_argument("--chunk", type=int, default=None)
+    ap.add_argument("--c-batch", type=int, default=1024, help="batch for MuJoCo C (0 skips it)")
+    ap.add_argument("--threads", type=int, default=os.cpu_count())
+    ap.add_argument("--name", default="hexapod3-forward")
+    ap.add_argument("--no-record", action="store_true")
+    ap.add_argument("--table", action="store_true", help="only rewrite benchmarks/README.md's table")
+    a = ap.parse_args(argv)
+    if a.table:
+        write_table()
+        return 0
+    device = _device_name()
+    figs, plant = mjx_figures(a.batch, a.seconds, a.repeats, not a.no_remat, a.chunk)
+    c = mujoco_c_figures(plant, a.seconds, a.c_batch, a.threads) if a.c_batch else None
+    records = []
+    context = {"benchmark": "gpu_scale", "name": a.name, "horizon_s": a.seconds, "remat": not a.no_remat,
+               "chunk": a.chunk, "substeps": plant.substeps, "timestep_s": plant.timestep}
+    for fig in figs:
+        rec = {**context, "device": device, **fig}
+        if c and fig["kind"] == "gradient" and "seconds_per_call" in fig:
+            # Gradients per second of the same batched objective: autodiff vs MuJoCo C central FD
+            # (FD's cost scales with the batch: 2 x params rollouts of `batch` starts).
+            fd_s = c["fd_gradient_s"] * fig["batch"] / c["batch"]
+            rec["speedup_vs_mujoco_fd"] = fd_s / fig["seconds_per_call"]
+            print(f"gradient batch {fig['batch']}: {rec['speedup_vs_mujoco_fd']:.0f}x faster than MuJoCo C central FD", flush=True)
+        records.append(rec)
+    if c:
+        records.append({**context, "kind": "forward", "device": f"cpu:mujoco-c-{c['threads']}-threads", "batch": c["batch"],
+                        "steps_per_s": c["steps_per_s"], "peak_mem_bytes": None, "fd_gradient_s": c["fd_gradient_s"],
+                        "fd_params": FD_PARAMS})
+    if not a.no_record:
+        record(records)
+        write_table()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
