@@ -330,3 +330,15 @@ def test_friction_and_mass_are_vmappable_model_fields(varied):
     assert fm > 1.3 * f0, (fm, f0)  # the dragged middle foot no longer brakes
     assert abs(fa - f0) < 0.2 * f0, (fa, f0)
     assert fh != f0
+
+
+def test_cli_evaluate_push_and_perturb():
+    base = ("evaluate", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
+    r = _cli(*base, "--push", "0.1,0.1,0,0.5,0", "--perturb", '0.2={"phi": [0, 0.5, 0]}')
+    assert r.returncode == 0, r.stderr
+    pushed = json.loads(r.stdout.strip().splitlines()[-1])
+    quiet = json.loads(_cli(*base).stdout.strip().splitlines()[-1])
+    assert pushed["lateral_m"] - quiet["lateral_m"] > 0.005, (pushed["lateral_m"], quiet["lateral_m"])
+    r = _cli(*base, "--push", "0.1,0.1,0.5")
+    assert r.returncode == 2
+    assert "--push must look like T,DURATION,FX,FY,FZ (s, s, N), got '0.1,0.1,0.5'" in r.stderr
