@@ -50,12 +50,49 @@ def _memory(fn, arg):
         return {}
 
 
+def _mujoco_c(robot, a, batch, physics_steps):
+    import os
+
+    import mujoco
+    import numpy as np
+    from mujoco import rollout
+
+    from cpgjax import network, sim
+
+    plant = sim.load_plant(robot)
+    m = plant.mj_model
+    threads = a.threads or os.cpu_count() or 1
+    gait = robot.gait("forward")
+    # Amplitudes already at R, as after the evaluation protocol's warm-up.
+    traj = network.simulate(gait.replace(init=gait.init._replace(r=np.asarray(gait.params.R))), a.seconds)
+    ctrl = np.clip(plant.sign * traj.theta[1:] + plant.offset, plant.lo, plant.hi)
+    ctrl = np.repeat(ctrl, plant.substeps, axis=0)[None].repeat(batch, 0)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state0, spec)
+    state0 = np.tile(state0, (batch, 1))
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+    best = float("inf")
+    for _ in range(a.repeats + 1):
+        t0 = time.perf_counter()
+        rollout.rollout(m, datas, state0, ctrl)
+        best = min(best, time.perf_counter() - t0)
+    return {"mode": "mujoco_c", "batch": batch, "seconds_s": best, "threads": threads,
+            "physics_steps_per_s": round(physics_steps / best), "benchmark": "sim_speed", "robot": robot.name,
+            "horizon_s": a.seconds, "physics_steps_per_call": physics_steps, "dtype": "float64", "backend": "mujoco_c"}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--batch", type=int, nargs="+", default=[8, 32, 64])
     ap.add_argument("--seconds", type=float, default=1.0, help="physics horizon per rollout, s")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--modes", nargs="+", default=["forward", "gradient"], choices=["forward", "gradient"])
+    ap.add_argument("--modes", nargs="+", default=["forward", "gradient"], choices=["forward", "gradient", "mujoco_c"],
+                    help="mujoco_c: the baseline a user would reach for, mujoco.rollout on --threads CPU threads "
+                         "(same model and horizon, open-loop CPG controls; no gradient)")
+    ap.add_argument("--threads", type=int, default=None, help="threads for mujoco_c (default: all CPUs)")
     ap.add_argument("--no-remat", action="store_true", help="gradient without jax.checkpoint per CPG step")
     ap.add_argument("--chunk", type=int, default=None, help="checkpoint chunks of this many CPG steps too")
     ap.add_argument("--no-record", action="store_true")
@@ -69,6 +106,10 @@ def main(argv=None):
     for batch in a.batch:
         f = sim.make_objective(robot, a.seconds, "forward", n_starts=batch, remat=not a.no_remat, chunk=a.chunk)
         for mode in a.modes:
+            if mode == "mujoco_c":
+                records.append(_mujoco_c(robot, a, batch, f.physics_steps))
+                print(records[-1], flush=True)
+                continue
             fn = jax.jit(f) if mode == "forward" else jax.jit(jax.value_and_grad(f))
             try:
                 compile_s, best = _timed(fn, params, a.repeats)
