@@ -20,6 +20,8 @@ from cpgjax._io import atomic_write_bytes
 from cpgjax.errors import InputError
 
 SUFFIXES = (".mp4", ".gif")
+DEFAULT_FPS = 25.0
+DEFAULT_SIZE = (320, 240)  # width, height in pixels
 
 
 def configure_gl() -> None:
@@ -85,3 +87,36 @@ def write_video(frames: np.ndarray, path: str | Path, fps: float) -> None:
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def write_rollout_video(plant, qpos: np.ndarray, path: str | Path, fps: float = DEFAULT_FPS,
+                        width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1]) -> None:
+    """Render one start of a rollout (``qpos`` (n, nq), one row per CPG step of ``plant.T``)
+    at about ``fps`` frames per second, the camera following the torso, to .mp4 or .gif.
+
+    The frame rate is ``1 / (k * plant.T)`` for the whole number ``k`` of CPG steps per frame
+    closest to ``1 / (fps * plant.T)``, so the video plays in real time.
+    """
+    if Path(path).suffix.lower() not in SUFFIXES:
+        raise InputError(f"video must end with .mp4 or .gif, got '{path}'")
+    if not (np.isfinite(fps) and fps > 0):
+        raise InputError(f"fps must be > 0, got {fps:g}")
+    every = max(1, int(round(1 / (fps * plant.T))))
+    frames = render_frames(plant.mj_model, np.asarray(qpos)[::every], width, height, track_body=plant.torso)
+    write_video(frames, path, 1 / (every * plant.T))
+
+
+def render_config(robot, config, seconds: float, path: str | Path, warmup: float | None = None, seed: int = 0,
+                  fps: float = DEFAULT_FPS, width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1]) -> dict:
+    """`cpgjax render`: one start of the evaluation protocol (``sim.evaluate`` with
+    ``n_starts=1``) rendered to ``path``. Returns evaluate's metrics, with ``outputs``."""
+    if Path(path).suffix.lower() not in SUFFIXES:
+        raise InputError(f"video must end with .mp4 or .gif, got '{path}'")
+    configure_gl()
+    from cpgjax import sim
+
+    kwargs = {} if warmup is None else {"warmup": warmup}
+    result = sim.evaluate(robot, config, seconds, seed=seed, n_starts=1, return_outputs=True, **kwargs)
+    plant = sim.load_plant(robot, float(config.T))
+    write_rollout_video(plant, result["outputs"].qpos[0], path, fps, width, height)
+    return result

@@ -48,3 +48,45 @@ def test_mp4_and_gif(frames, tmp_path):
 def test_unknown_video_format(frames, tmp_path):
     with pytest.raises(InputError, match="must end with .mp4 or .gif"):
         render.write_video(frames, tmp_path / "a.avi", fps=10)
+
+
+# --------------------------------------------------------------------------- cpgjax render
+
+# The notebooks (02) render with these settings too, so the MJX program compiles once.
+RENDER_SECONDS = "1"
+
+
+def test_cli_render_gif_of_a_walking_gait(tmp_path, capsys):
+    from PIL import Image
+
+    from cpgjax.cli import main
+
+    out = tmp_path / "forward.gif"
+    args = ["render", "--robot", "hexapod3", "--gait", "forward", "--seconds", RENDER_SECONDS, "--size", "96x64", "--out", str(out)]
+    assert main(args) == 0, capsys.readouterr().err
+    assert out.read_bytes()[:6] == b"GIF89a"
+    with Image.open(out) as gif:
+        assert gif.size == (96, 64)
+        assert gif.n_frames == 25  # 1 s at 25 frames/s (one frame every 4 CPG steps of 10 ms)
+        assert gif.info["duration"] == 40  # ms per frame: plays in real time
+        gif.seek(0)
+        first = np.asarray(gif.convert("RGB"), int)
+        gif.seek(gif.n_frames - 1)
+        last = np.asarray(gif.convert("RGB"), int)
+    assert np.abs(first - last).mean() > 1.0  # the legs moved
+    assert [p.name for p in tmp_path.iterdir()] == ["forward.gif"]  # no temp files left
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--gait", "forward", "--out", "{tmp}/a.avi"], "cpgjax render: error: --out must end with .mp4 or .gif, got '{tmp}/a.avi'"),
+    (["--gait", "nope", "--out", "{tmp}/a.gif"], "cpgjax render: error: robot 'hexapod3' has no gait 'nope'"),
+    (["--params", "{tmp}/missing.json", "--out", "{tmp}/a.mp4"], "cpgjax render: error: {tmp}/missing.json: cannot read"),
+])
+def test_cli_render_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, message):
+    from cpgjax.cli import main
+
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    assert main(["render", "--seconds", "1", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(message.replace("{tmp}", str(tmp_path))), err
+    assert list(tmp_path.iterdir()) == []

@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "firmware-check",
     "evaluate",
     "grad",
+    "render",
 )
 
 EXIT_USAGE = 2

@@ -82,10 +82,7 @@ def run(args) -> int:
 
             runs.save(sim.to_run(plant, config, outputs), args.save)
         if args.video:
-            fps = 25.0
-            every = max(1, int(round(1 / (fps * plant.T))))
-            frames = render.render_frames(plant.mj_model, outputs.qpos[0][::every], 320, 240, track_body=plant.torso)
-            render.write_video(frames, args.video, 1 / (every * plant.T))
+            render.write_rollout_video(plant, outputs.qpos[0], args.video)
     result = {"robot": robot.name, "source": config.name or args.params, **result}
     sys.stdout.write(json.dumps(result) + "\n")
     return 0
