@@ -90,19 +90,20 @@ def write_video(frames: np.ndarray, path: str | Path, fps: float) -> None:
 
 
 def write_rollout_video(plant, qpos: np.ndarray, path: str | Path, fps: float = DEFAULT_FPS,
-                        width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1]) -> None:
+                        width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1], distance: float = 0.3) -> None:
     """Render one start of a rollout (``qpos`` (n, nq), one row per CPG step of ``plant.T``)
     at about ``fps`` frames per second, the camera following the torso, to .mp4 or .gif.
 
     The frame rate is ``1 / (k * plant.T)`` for the whole number ``k`` of CPG steps per frame
-    closest to ``1 / (fps * plant.T)``, so the video plays in real time.
+    closest to ``1 / (fps * plant.T)``, so the video plays in real time. ``distance``: camera
+    to torso, m.
     """
     if Path(path).suffix.lower() not in SUFFIXES:
         raise InputError(f"video must end with .mp4 or .gif, got '{path}'")
     if not (np.isfinite(fps) and fps > 0):
         raise InputError(f"fps must be > 0, got {fps:g}")
     every = max(1, int(round(1 / (fps * plant.T))))
-    frames = render_frames(plant.mj_model, np.asarray(qpos)[::every], width, height, track_body=plant.torso)
+    frames = render_frames(plant.mj_model, np.asarray(qpos)[::every], width, height, distance, track_body=plant.torso)
     write_video(frames, path, 1 / (every * plant.T))
 
 

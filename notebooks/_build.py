@@ -22,6 +22,25 @@ def write(name: str, cells: list[tuple[str, str]]) -> None:
     nbformat.write(nb, HERE / name)
 
 
+# First code cell of every notebook. The test suite sets CPGJAX_REPO to the checkout whose
+# notebooks it runs, so they import that checkout's cpgjax (not whichever one is installed),
+# and CPGJAX_NOTEBOOK_OUT to a temporary folder for the files they write.
+SETUP = """import os
+import sys
+from pathlib import Path
+
+if os.environ.get("CPGJAX_REPO"):
+    sys.path.insert(0, os.environ["CPGJAX_REPO"])
+import cpgjax
+from cpgjax import cache, render
+
+render.configure_gl()  # MuJoCo chooses its GL when first imported: OSMesa on a machine without a screen
+cache.enable()  # JAX's persistent compilation cache: a program compiled once loads from disk next time
+OUT = Path(os.environ.get("CPGJAX_NOTEBOOK_OUT", "notebook_out"))
+OUT.mkdir(parents=True, exist_ok=True)
+print("cpgjax", cpgjax.__version__, "from", Path(cpgjax.__file__).parent)
+"""
+
 CPG_BASICS = [
     ("md", """# CPG basics: the seed's oscillator network
 
@@ -31,17 +50,17 @@ $x_i$, output $\\theta_i = x_i + r_i \\sin\\phi_i$, Euler steps of $T = 10$ ms.
 
 This notebook shows the limit cycle, phase locking and its range, and reproduces the seed's
 perturbation-recovery and gait-transition figures."""),
+    ("code", SETUP),
     ("code", """import math
 import numpy as np
 import matplotlib.pyplot as plt
 import jax
 
-import cpgjax
 from cpgjax import gaits, network
 from cpgjax.params import CPGParams, CPGState
 
 jax.config.update("jax_enable_x64", True)
-print(cpgjax.__version__, gaits.GAITS)"""),
+print(gaits.GAITS)"""),
     ("md", """## The limit cycle
 From any start, $(r\\cos\\phi, r\\sin\\phi)$ spirals onto the circle of radius $R$: the
 amplitude equation is a critically damped second-order system with its fixed point at $R$."""),
@@ -122,8 +141,121 @@ print("final phases relative to middle (rad):", np.round(rel, 3), "-> backward e
 ]
 
 
+HEXAPOD_MJX = [
+    ("md", """# The hexapod in MJX: four gaits, joint traces, paths, a gait diagram, a video
+
+The seed's micro hexapod (`mjcf/hexapod3.xml`: three SG90-class servos, a middle bar that
+tilts the body onto one side's feet, the front and back legs of a side coupled) driven by the
+seed's four gaits, each run through the evaluation protocol of `cpgjax evaluate`
+(`sim.evaluate`): 10 s of CPG alone so that amplitudes and phases settle, then the robot is
+placed on the floor and CPG and physics run together. Details: `docs/sim.md`.
+
+One MJX program serves all four gaits (the gait parameters are arguments, not constants);
+it compiles in about 10 s on a laptop CPU, once: JAX's persistent cache keeps it."""),
+    ("code", SETUP),
+    ("code", """import numpy as np
+import matplotlib.pyplot as plt
+from IPython.display import Image, display
+
+from cpgjax import plots, robots, sim
+
+robot = robots.get_robot("hexapod3")
+plant = sim.load_plant(robot)
+GAITS = ("forward", "backward", "cw", "ccw")
+SECONDS = 3.0  # of physics, after the warm-up
+
+results = {g: sim.evaluate(robot, robot.gait(g), SECONDS, n_starts=1, return_outputs=True) for g in GAITS}
+outs = {g: r.pop("outputs") for g, r in results.items()}
+print(f"{'gait':9s} {'forward (cm)':>12s} {'lateral (cm)':>12s} {'yaw (deg)':>10s} {'energy (J)':>10s}  fell")
+for g, r in results.items():
+    print(f"{g:9s} {100 * r['forward_m']:12.1f} {100 * r['lateral_m']:12.1f} {np.degrees(r['yaw_rad']):10.1f} {r['energy_j']:10.2f}  {r['fell']}")
+
+# The gaits do what their names say (docs/sim.md: about 3.6-4 cm/s and 0.7 rad/s once warmed up).
+assert results["forward"]["forward_m"] > 0.05 and results["backward"]["forward_m"] < -0.05
+assert results["cw"]["yaw_rad"] < -0.5 and results["ccw"]["yaw_rad"] > 0.5
+assert not any(r["fell"] for r in results.values())"""),
+    ("md", """## Joint traces
+The CPG set-points $\\theta_i$ (what the oscillators ask for) against the angles the servos
+reach in the physics. The side servos saturate at about 10° of error (SG90 stall torque), so
+the legs lag their set-points while they carry the body. In forward and backward the left and
+right servos turn the same way (they are mirrored, so the CPG's left and right outputs are in
+antiphase), and the right trace hides the left one."""),
+    ("code", """t = np.arange(1, plant.steps(SECONDS) + 1) * plant.T
+jnt = plant.mj_model.jnt_qposadr[[plant.mj_model.actuator_trnid[a, 0] for a in range(plant.mj_model.nu)]]
+fig, axes = plt.subplots(len(GAITS), 1, figsize=(10, 8), sharex=True)
+for ax, g in zip(axes, GAITS):
+    o = outs[g]
+    for i, name in enumerate(robot.oscillators):
+        ax.plot(t, np.degrees(o.ctrl[0, :, i]), color=f"C{i}", lw=0.8, ls="--")
+        ax.plot(t, np.degrees(o.qpos[0, :, jnt[i]]), color=f"C{i}", label=name)
+    ax.set_ylabel(f"{g}\\n(deg)")
+    ax.grid(alpha=0.3)
+axes[0].legend(ncol=3, loc="upper right", title="joint angle (solid), servo target (dashed)", fontsize=8, title_fontsize=8)
+axes[-1].set_xlabel("time after the warm-up (s)")
+fig.suptitle("joint angles in the physics and the CPG's servo targets (deg)")
+fig.tight_layout()"""),
+    ("md", """## Trajectories
+The torso seen from above: forward and backward walk along the heading they start with,
+cw and ccw turn in place."""),
+    ("code", """fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+for k, g in enumerate(GAITS):
+    xy = 100 * outs[g].pos[0, :, :2]
+    ax1.plot(xy[:, 0], xy[:, 1], color=f"C{k}", label=g)
+    ax1.plot(*xy[0], "o", color=f"C{k}", ms=4)
+    ax1.plot(*xy[-1], "s", color=f"C{k}", ms=4)
+    yaw = np.unwrap(outs[g].heading[0])
+    ax2.plot(np.arange(len(yaw)) * plant.T, np.degrees(yaw - yaw[0]), color=f"C{k}", label=g)
+ax1.set_aspect("equal", adjustable="datalim"); ax1.set_xlabel("x (cm)"); ax1.set_ylabel("y (cm)")
+ax1.set_title("torso path (o start, □ end)"); ax1.legend(); ax1.grid(alpha=0.3)
+ax2.set_xlabel("time after the warm-up (s)"); ax2.set_ylabel("heading change (deg, ccw positive)")
+ax2.set_title("yaw"); ax2.legend(); ax2.grid(alpha=0.3)
+fig.tight_layout()"""),
+    ("md", """## Gait diagrams
+Which feet touch the ground when (black: on the ground). Forward walks on two tripods: left
+front, left back and right middle together, then right front, right back and left middle.
+Turning clockwise puts the feet down in the same pattern: what differs is which way each side
+sweeps while it stands."""),
+    ("code", """feet = sim.foot_names(plant)
+fig, axes = plt.subplots(1, 2, figsize=(12, 2.8), sharey=True)
+for ax, g in zip(axes, ("forward", "cw")):
+    c = np.asarray(outs[g].contact[0], bool)
+    for k in range(len(feet)):
+        on = c[:, k]
+        starts = np.flatnonzero(on & ~np.r_[False, on[:-1]])
+        ends = np.flatnonzero(on & ~np.r_[on[1:], False])
+        ax.broken_barh([(t[s], t[e] - t[s] + plant.T) for s, e in zip(starts, ends)], (k - 0.4, 0.8), color="k")
+    ax.set_yticks(range(len(feet)), feet); ax.set_xlabel("time after the warm-up (s)"); ax.set_title(g)
+fig.tight_layout()
+fwd = np.asarray(outs["forward"].contact[0], bool)
+tripod_a = fwd[:, [0, 1, 5]].all(axis=1).mean()  # lf, lb, mr down together
+tripod_b = fwd[:, [2, 3, 4]].all(axis=1).mean()  # rf, rb, ml down together
+print(f"tripod A (lf, lb, mr) down {100 * tripod_a:.0f} % of the time, tripod B (rf, rb, ml) {100 * tripod_b:.0f} %")
+assert (fwd[:, 0] & fwd[:, 2]).mean() < 0.35  # the two front feet are rarely down together"""),
+    ("md", """The same run as `cpgjax evaluate --gait forward --seconds 3 --starts 1 --save f.npz`
+followed by `cpgjax plot f.npz --out f.png` draws it (joint traces, phase differences, the
+gait diagram and the torso path):"""),
+    ("code", """run = sim.to_run(plant, robot.gait("forward"), outs["forward"])
+plots.plot_run(OUT / "forward.png", run)
+%matplotlib inline
+display(Image(filename=str(OUT / "forward.png"), width=700))"""),
+    ("md", """## A rendered video
+MuJoCo's offscreen renderer (OSMesa here), the camera following the torso, as
+`cpgjax render --gait forward --seconds 3 --out forward.gif` writes it."""),
+    ("code", """gif = OUT / "forward.gif"
+render.write_rollout_video(plant, outs["forward"].qpos[0], gif, fps=12.5, width=240, height=180)
+print(f"{gif.name}: {gif.stat().st_size / 1e3:.0f} kB")
+display(Image(filename=str(gif)))
+frames = render.render_frames(plant.mj_model, outs["cw"].qpos[0, ::60], 240, 180, distance=0.3, track_body=plant.torso)
+fig, axes = plt.subplots(1, len(frames), figsize=(2.4 * len(frames), 2.2))
+for ax, f, k in zip(axes, frames, range(len(frames))):
+    ax.imshow(f); ax.set_axis_off(); ax.set_title(f"cw, t = {0.6 * k + plant.T:.2f} s", fontsize=9)
+fig.tight_layout()"""),
+]
+
+
 def main() -> int:
     write("01_cpg_basics.ipynb", CPG_BASICS)
+    write("02_hexapod_mjx.ipynb", HEXAPOD_MJX)
     return 0
 
 
