@@ -253,9 +253,99 @@ fig.tight_layout()"""),
 ]
 
 
+EXPORT = [
+    ("md", """# Export: a C header, a C99 update and an Arduino sketch, checked against JAX
+
+`cpgjax export` turns gaits into firmware for the seed's robot (an ATmega328P at 16 MHz);
+`cpgjax firmware-check` builds what was exported with gcc on the host and avr-gcc for the
+ATmega328P, runs it (natively and in the simavr simulator) and compares every step with the
+float64 JAX rollout. Here both run from Python, the way the commands call them:
+
+```bash
+cpgjax gait forward > forward.json && cpgjax gait cw > cw.json
+cpgjax export forward.json cw.json --out hexapod
+cpgjax firmware-check hexapod --json
+```
+
+Number formats, budgets and measured figures: `docs/firmware.md`."""),
+    ("code", SETUP),
+    ("code", """import numpy as np
+import matplotlib.pyplot as plt
+from IPython.display import Markdown, display
+
+from cpgjax import gaits
+from cpgjax.export import export
+from cpgjax.export.check import firmware_check
+
+configs = [gaits.hexapod_gait("forward"), gaits.hexapod_gait("cw")]
+exported = export(configs, OUT / "hexapod")
+print(exported.summary())
+header = (OUT / "hexapod" / "cpg_gaits.h").read_text().splitlines()
+print("\\n".join(line for line in header[:60] if line.strip())[:2500])"""),
+    ("md", """## The firmware check
+Each gait for 1,000 steps (10 s) from its initial state, then a run that switches from
+forward to cw after 300 steps: on the host, on the ATmega328P in simavr, and in JAX (float64).
+The sketch itself (with the Arduino core and the servo driver) is built and run in simavr for
+3 s too."""),
+    ("code", """check = firmware_check(OUT / "hexapod", traces=True)
+tr = check.pop("traces")
+for key in ("host_max_err_rad", "avr_max_err_rad", "host_avr_max_diff_rad", "avr_cycles_per_step", "budget_cycles",
+            "fits_budget", "flash_bytes", "ram_bytes", "stack_bytes_cpg_step", "sketch_flash_bytes", "sketch_ram_bytes",
+            "sketch_servo_max_err_us"):
+    print(f"{key:24s} {check.get(key)}")
+assert check["host_max_err_rad"] < 1e-4 and check["avr_max_err_rad"] < 1e-4 and check["fits_budget"]"""),
+    ("md", """## Error over time
+$|\\\\theta_\\\\mathrm{C} - \\\\theta_\\\\mathrm{JAX}|$, the largest over the three joints at each step, for
+the float32 C update on the host (gcc, glibc's libm) and on the AVR (avr-gcc, avr-libc's libm):
+float32 rounding, far below a servo's resolution (about 1e-2 rad)."""),
+    ("code", """T = configs[0].T
+labels = [f"{r['kind']}: {' -> '.join(r['gaits'])}" for r in check["runs"]]
+fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.2), sharey=True)
+for ax, label, ref, host, avr in zip(axes, labels, tr["reference"], tr["host"], tr["avr"]):
+    t = np.arange(1, len(ref)) * T  # row 0 is the state cpg_init sets, equal in both
+    ax.semilogy(t, np.abs(host - ref).max(axis=1)[1:], lw=0.7, label="host (gcc)")
+    ax.semilogy(t, np.abs(avr - ref).max(axis=1)[1:], lw=0.7, ls="--", label="AVR (simavr)")
+    ax.set_title(label); ax.set_xlabel("time (s)"); ax.grid(alpha=0.3, which="both")
+axes[0].set_ylabel("|θ_C − θ_JAX|, max over joints (rad)"); axes[0].legend()
+fig.tight_layout()"""),
+    ("md", """## Cycles per update on the ATmega328P
+Counted by simavr between the edges of a pin the check firmware raises around each
+`cpg_step`. The budget is half of the 10 ms step at 16 MHz."""),
+    ("code", """fig, ax = plt.subplots(figsize=(10, 3.2))
+for label, c in zip(labels, tr["avr_cycles"]):
+    ax.plot(np.arange(1, len(c) + 1) * T, c, lw=0.7, label=label)
+ax.axhline(check["budget_cycles"], color="r", ls="--", label=f"budget {check['budget_cycles']:,} cycles")
+ax.set_ylim(0, 1.1 * check["budget_cycles"]); ax.set_xlabel("time (s)"); ax.set_ylabel("cycles per cpg_step")
+ax.set_title(f"max {check['avr_cycles_per_step']:,} cycles = {check['avr_ms_per_step']:.2f} ms at 16 MHz"); ax.legend(fontsize=8)
+ax.grid(alpha=0.3); fig.tight_layout()"""),
+    ("md", """## Float against fixed point
+The same two gaits exported with `--fixed-point` (integer phases, a Q15 sine table):
+larger error, bit-identical on host and AVR, and far fewer cycles. The table gives flash and
+static RAM of the check firmware (the CPG and a small main) and of the whole sketch."""),
+    ("code", """fixed = firmware_check(export(configs, OUT / "hexapod_fixed", fixed_point=True).out)
+rows = [("max error vs JAX, host (rad)", "host_max_err_rad", "{:.1e}"), ("max error vs JAX, AVR (rad)", "avr_max_err_rad", "{:.1e}"),
+        ("host vs AVR (rad)", "host_avr_max_diff_rad", "{:.1e}"), ("cycles per step (max)", "avr_cycles_per_step", "{:,}"),
+        ("flash, check firmware (B)", "flash_bytes", "{:,}"), ("static RAM, check firmware (B)", "ram_bytes", "{:,}"),
+        ("stack of cpg_step (B)", "stack_bytes_cpg_step", "{:,}"), ("flash, sketch (B of 28,672)", "sketch_flash_bytes", "{:,}"),
+        ("static RAM, sketch (B of 2,048)", "sketch_ram_bytes", "{:,}")]
+table = ["| | float | fixed point |", "|---|---|---|"]
+table += [f"| {name} | {fmt.format(check[key])} | {fmt.format(fixed[key])} |" for name, key, fmt in rows]
+display(Markdown("\\n".join(table)))
+assert fixed["host_avr_max_diff_rad"] == 0.0 and fixed["avr_cycles_per_step"] < check["avr_cycles_per_step"]
+fig, ax = plt.subplots(figsize=(6, 2.6))
+names = ["flash (check)", "flash (sketch)", "RAM (check)", "RAM (sketch)"]
+keys = ["flash_bytes", "sketch_flash_bytes", "ram_bytes", "sketch_ram_bytes"]
+y = np.arange(len(keys))
+ax.barh(y - 0.2, [check[k] for k in keys], 0.4, label="float"); ax.barh(y + 0.2, [fixed[k] for k in keys], 0.4, label="fixed point")
+ax.set_yticks(y, names); ax.set_xscale("log"); ax.set_xlabel("bytes"); ax.legend(); ax.grid(alpha=0.3, axis="x")
+fig.tight_layout()"""),
+]
+
+
 def main() -> int:
     write("01_cpg_basics.ipynb", CPG_BASICS)
     write("02_hexapod_mjx.ipynb", HEXAPOD_MJX)
+    write("04_export.ipynb", EXPORT)
     return 0
 
 

@@ -30,7 +30,7 @@ def hexapod_check(tmp_path_factory):
     """All five seed gaits in one float export, checked once for the module."""
     out = tmp_path_factory.mktemp("fw") / "hexapod"
     export([gaits.hexapod_gait(g) for g in gaits.GAITS], out)
-    return out, firmware_check(out)
+    return out, firmware_check(out, traces=True)
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +50,17 @@ def test_float_hexapod_meets_targets(hexapod_check):
     assert r["avr_cycles_per_step"] < 25_000
     assert r["flash_bytes"] < 8 * 1024
     assert r["ram_bytes"] + r["stack_bytes_cpg_step"] < 512
+
+
+def test_traces_are_what_the_figures_summarise(hexapod_check):
+    _, r = hexapod_check
+    tr = r["traces"]  # numpy arrays, for figures (notebooks/04_export)
+    assert len(tr["reference"]) == len(tr["host"]) == len(tr["avr"]) == len(r["runs"]) == 6  # 5 gaits + the switch run
+    assert tr["host"][0].shape == tr["reference"][0].shape == (1001, 3)
+    assert tr["avr_cycles"][0].shape == (1000,)
+    assert max(np.abs(h - ref).max() for h, ref in zip(tr["host"], tr["reference"])) == r["host_max_err_rad"]
+    assert max(np.abs(a - ref).max() for a, ref in zip(tr["avr"], tr["reference"])) == r["avr_max_err_rad"]
+    assert max(c.max() for c in tr["avr_cycles"]) == r["avr_cycles_per_step"]
 
 
 def test_sketch_builds_against_debian_arduino_core(hexapod_check):

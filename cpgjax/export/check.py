@@ -238,8 +238,13 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float) -> dict:
 
 
 def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: bool = True, sketch: bool = True,
-                   sketch_seconds: float = 3.0, keep: str | None = None) -> dict:
+                   sketch_seconds: float = 3.0, keep: str | None = None, traces: bool = False) -> dict:
     """Build and run an export folder; return the figures as a dict (JSON-ready).
+
+    With ``traces``, also ``result["traces"]``: numpy arrays per run (not JSON), for
+    figures: ``reference`` (float64 JAX theta, (steps + 1, N) rad, row 0 after
+    ``cpg_init``), ``host`` and (with ``avr``) ``avr`` theta of the same shape, and
+    ``avr_cycles`` ((steps,) cycles of each ``cpg_step`` in simavr).
 
     Raises:
       ExportError: not an export folder; FirmwareCheckError: a tool is missing or a
@@ -286,6 +291,8 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
         result["host_max_err_rad"] = float(host_err.max())
         result["host_max_err_rad_per_run"] = [float(np.abs(a - b).max()) for a, b in zip(_split(host_theta, runs), refs)]
 
+        if traces:
+            result["traces"] = {"reference": refs, "host": _split(host_theta, runs)}
         if avr:
             avr_gcc = _tool("avr-gcc", "gcc-avr avr-libc")
             elf = tmp / "check.elf"
@@ -322,6 +329,9 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
                 stack_bytes_cpg_step=_stack_bytes(tmp),
                 estimated_cycles_per_step=manifest.get("estimate", {}).get("cycles_per_step"),
             )
+            if traces:
+                result["traces"]["avr"] = _split(avr_theta, runs)
+                result["traces"]["avr_cycles"] = [c[1:] for c in _split(cycles, runs)]
         if sketch:
             if shutil.which("arduino-builder") and Path(ARDUINO_HARDWARE[0]).is_dir():
                 info = build_sketch(folder, tmp / "sketch")
