@@ -52,8 +52,9 @@ def test_unknown_video_format(frames, tmp_path):
 
 # --------------------------------------------------------------------------- cpgjax render
 
-# The notebooks (02) render with these settings too, so the MJX program compiles once.
-RENDER_SECONDS = "1"
+# notebooks/02_hexapod_mjx evaluates the gaits for 3 s with one start too: the same MJX
+# program, so it compiles once for both (JAX's persistent cache).
+RENDER_SECONDS = "3"
 
 
 def test_cli_render_gif_of_a_walking_gait(tmp_path, capsys):
@@ -62,13 +63,14 @@ def test_cli_render_gif_of_a_walking_gait(tmp_path, capsys):
     from cpgjax.cli import main
 
     out = tmp_path / "forward.gif"
-    args = ["render", "--robot", "hexapod3", "--gait", "forward", "--seconds", RENDER_SECONDS, "--size", "96x64", "--out", str(out)]
+    args = ["render", "--robot", "hexapod3", "--gait", "forward", "--seconds", RENDER_SECONDS, "--fps", "5", "--size", "96x64",
+            "--out", str(out)]
     assert main(args) == 0, capsys.readouterr().err
     assert out.read_bytes()[:6] == b"GIF89a"
     with Image.open(out) as gif:
         assert gif.size == (96, 64)
-        assert gif.n_frames == 25  # 1 s at 25 frames/s (one frame every 4 CPG steps of 10 ms)
-        assert gif.info["duration"] == 40  # ms per frame: plays in real time
+        assert gif.n_frames == 15  # 3 s at 5 frames/s (one frame every 20 CPG steps of 10 ms)
+        assert gif.info["duration"] == 200  # ms per frame: plays in real time
         gif.seek(0)
         first = np.asarray(gif.convert("RGB"), int)
         gif.seek(gif.n_frames - 1)
