@@ -8,3 +8,7 @@ class InputError(ValueError):
 
 class ParamsError(InputError):
     """A params file or params object is malformed."""
+
+
+class JobError(InputError):
+    """An optimisation job file (or its checkpointed run) is malformed or inconsistent."""

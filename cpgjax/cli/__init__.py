@@ -14,6 +14,7 @@ from cpgjax.errors import InputError
 COMMAND_MODULES = (
     "gait",
     "simulate",
+    "optimize",
 )
 
 EXIT_USAGE = 2

@@ -1,0 +1,478 @@
+"""Optimisation job files (TOML): schema, validation, defaults, and running one.
+
+A job names a robot and an objective, the start gait, which parameters to vary
+(with bounds and ties), the method and its settings, a budget in simulator steps,
+a seed and an output folder. Every mistake is a :class:`~cpgjax.errors.JobError`
+whose message names the file and the key. See ``optimize/`` for examples and the
+README for the full schema.
+
+Paths: ``start`` (a params file) is relative to the job file; ``output`` is
+relative to the working directory.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Callable
+
+from cpgjax import gaits, params as params_mod
+from cpgjax.errors import InputError, JobError
+from cpgjax.params import CPGConfig, CPGParams
+
+METHODS = ("gradient", "cmaes", "random")
+_VECTOR = ("omega", "R", "X")
+_MATRIX = ("w", "phi")
+_SCALAR = ("a_r", "a_x")
+# What a params file accepts, so that any point of the box is a valid best.json.
+_LIMITS = {
+    "omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA),
+    "R": (0.0, params_mod.MAX_ANGLE),
+    "X": (-params_mod.MAX_ANGLE, params_mod.MAX_ANGLE),
+    "a_r": (1e-6, 1e3),
+    "a_x": (1e-6, 1e3),
+    "w": (-1e3, 1e3),
+    "phi": (-1e3, 1e3),
+}
+
+_TOP = {
+    "name": str,
+    "robot": str,
+    "objective": str,
+    "start": str,
+    "horizon": float,
+    "method": str,
+    "population": int,
+    "seed": int,
+    "output": str,
+    "checkpoint_every": int,
+    "cache_dir": str,
+    "distributed": bool,
+    "options": dict,
+    "budget": dict,
+    "gradient": dict,
+    "cmaes": dict,
+    "random": dict,
+    "vary": list,
+}
+_REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
+_BUDGET = {"sim_steps": int, "iterations": int}
+_GRADIENT = {
+    "optimizer": str,
+    "learning_rate": float,
+    "schedule": str,
+    "end_fraction": float,
+    "warmup_steps": int,
+    "clip_norm": float,
+    "options": dict,
+}
+_CMAES = {"sigma": float}
+_RANDOM: dict[str, type] = {}
+_VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
+
+
+@dataclasses.dataclass(frozen=True)
+class VarySpec:
+    param: str
+    entries: tuple[str, ...] | None
+    tied: bool
+    bounds: tuple[float, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """A validated job file. ``raw`` is the parsed TOML (for the fingerprint and the copy)."""
+
+    source: str
+    name: str
+    robot: str
+    objective: str
+    start: str
+    horizon: float
+    method: str
+    population: int
+    seed: int
+    output: str
+    checkpoint_every: int
+    cache_dir: str | None
+    distributed: bool
+    options: dict
+    budget_sim_steps: int | None
+    budget_iterations: int | None
+    gradient: dict
+    cmaes: dict
+    vary: tuple[VarySpec, ...]
+    raw: dict
+    folder: str  # the job file's folder, for relative paths
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def _type_name(t: type) -> str:
+    return {str: "a string", int: "an integer", float: "a number", bool: "true or false", dict: "a table", list: "a list"}[t]
+
+
+def _check_table(table: dict, schema: dict, source: str, prefix: str = "") -> None:
+    for key, value in table.items():
+        if key not in schema:
+            raise JobError(f"{source}: unknown key '{prefix}{key}' (allowed: {', '.join(schema)})")
+        want = schema[key]
+        ok = isinstance(value, want) and not (want in (int, float) and isinstance(value, bool))
+        if want is float and isinstance(value, int) and not isinstance(value, bool):
+            ok = True
+        if not ok:
+            raise JobError(f"{source}: key '{prefix}{key}' must be {_type_name(want)}, got {_short(value)}")
+        if want is float and not math.isfinite(value):
+            raise JobError(f"{source}: key '{prefix}{key}' must be finite, got {value}")
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _positive(value, key: str, source: str):
+    if value <= 0:
+        raise JobError(f"{source}: key '{key}' must be > 0, got {value}")
+    return value
+
+
+def _vary(items: list, source: str) -> tuple[VarySpec, ...]:
+    if not items:
+        raise JobError(f"{source}: key 'vary' must list at least one parameter to optimise")
+    out = []
+    for k, item in enumerate(items):
+        key = f"vary[{k}]"
+        if not isinstance(item, dict):
+            raise JobError(f"{source}: key '{key}' must be a table ([[vary]])")
+        _check_table(item, _VARY, source, f"{key}.")
+        if "param" not in item:
+            raise JobError(f"{source}: missing key '{key}.param' (one of {', '.join(CPGParams._fields)})")
+        if item["param"] not in CPGParams._fields:
+            raise JobError(f"{source}: key '{key}.param' = '{item['param']}' is not one of {', '.join(CPGParams._fields)}")
+        if "bounds" not in item:
+            raise JobError(f"{source}: missing key '{key}.bounds' ([low, high])")
+        b = item["bounds"]
+        if len(b) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in b):
+            raise JobError(f"{source}: key '{key}.bounds' must be two finite numbers [low, high], got {_short(b)}")
+        lo, hi = float(b[0]), float(b[1])
+        if not lo < hi:
+            raise JobError(f"{source}: key '{key}.bounds' is inverted or empty: low {lo:g} must be below high {hi:g}")
+        entries = item.get("entries")
+        if entries is not None and (not entries or not all(isinstance(e, str) for e in entries)):
+            raise JobError(f"{source}: key '{key}.entries' must be a non-empty list of strings")
+        out.append(VarySpec(item["param"], None if entries is None else tuple(entries), bool(item.get("tied", False)), (lo, hi)))
+    return tuple(out)
+
+
+def loads(text: str, source: str = "job", folder: str = ".") -> Job:
+    """Parse and validate a job from TOML text. Raises JobError naming ``source`` and the key."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise JobError(f"{source}: not valid TOML ({err})") from None
+    _check_table(raw, _TOP, source)
+    for key in _REQUIRED:
+        if key not in raw:
+            raise JobError(f"{source}: missing key '{key}'")
+    budget = raw["budget"]
+    _check_table(budget, _BUDGET, source, "budget.")
+    if len(budget) != 1:
+        raise JobError(f"{source}: key 'budget' must set exactly one of 'budget.sim_steps' or 'budget.iterations'")
+    for key, value in budget.items():
+        _positive(value, f"budget.{key}", source)
+    grad = raw.get("gradient", {})
+    _check_table(grad, _GRADIENT, source, "gradient.")
+    _check_table(raw.get("cmaes", {}), _CMAES, source, "cmaes.")
+    _check_table(raw.get("random", {}), _RANDOM, source, "random.")
+    method = raw.get("method", "gradient")
+    if method not in METHODS:
+        raise JobError(f"{source}: key 'method' = '{method}' is not one of {', '.join(METHODS)}")
+    name = raw.get("name", Path(source).stem)
+    job = Job(
+        source=source,
+        name=name,
+        robot=raw["robot"],
+        objective=raw["objective"],
+        start=raw.get("start", "forward"),
+        horizon=float(_positive(raw["horizon"], "horizon", source)),
+        method=method,
+        population=_positive(raw.get("population", 16), "population", source),
+        seed=raw.get("seed", 0),
+        output=raw.get("output", str(Path("runs") / name)),
+        checkpoint_every=_positive(raw.get("checkpoint_every", 1), "checkpoint_every", source),
+        cache_dir=raw.get("cache_dir"),
+        distributed=raw.get("distributed", False),
+        options=raw.get("options", {}),
+        budget_sim_steps=budget.get("sim_steps"),
+        budget_iterations=budget.get("iterations"),
+        gradient=grad,
+        cmaes=raw.get("cmaes", {}),
+        vary=_vary(raw["vary"], source),
+        raw=raw,
+        folder=folder,
+    )
+    from cpgjax.optim.gradient import OPTIMIZERS, SCHEDULES
+
+    if grad.get("optimizer", "adam") not in OPTIMIZERS:
+        raise JobError(f"{source}: key 'gradient.optimizer' = '{grad['optimizer']}' is not one of {', '.join(OPTIMIZERS)}")
+    if grad.get("schedule", "cosine") not in SCHEDULES:
+        raise JobError(f"{source}: key 'gradient.schedule' = '{grad['schedule']}' is not one of {', '.join(SCHEDULES)}")
+    if "sigma" in job.cmaes:
+        _positive(job.cmaes["sigma"], "cmaes.sigma", source)
+    for key in ("learning_rate",):
+        if key in grad:
+            _positive(grad[key], f"gradient.{key}", source)
+    return job
+
+
+def load(path: str | Path) -> Job:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise JobError(f"{path}: cannot read ({err.strerror})") from None
+    return loads(text, str(path), str(path.parent))
+
+
+# --------------------------------------------------------------------------- building
+
+
+def start_config(job: Job) -> CPGConfig:
+    """The start gait: a built-in gait name, or a params file relative to the job file."""
+    if job.start in gaits.GAITS:
+        return gaits.hexapod_gait(job.start)
+    path = Path(job.folder) / job.start
+    if not path.exists():
+        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.GAITS)}) nor a file")
+    try:
+        return params_mod.load(path)
+    except InputError as err:
+        raise JobError(f"{job.source}: key 'start': {err}") from None
+
+
+def _entry_index(field: str, entry: str, joints: tuple[str, ...], key: str, source: str) -> tuple[tuple[int, ...], float]:
+    sign = 1.0
+    text = entry.strip()
+    if text.startswith("-"):
+        sign, text = -1.0, text[1:].strip()
+    where = {j: i for i, j in enumerate(joints)}
+    if field in _VECTOR:
+        if text not in where:
+            raise JobError(f"{source}: key '{key}' names joint '{text}', not one of {', '.join(joints)}")
+        return (where[text],), sign
+    if field in _MATRIX:
+        i, sep, j = text.partition("<")
+        i, j = i.strip(), j.strip()
+        if not sep or i not in where or j not in where:
+            raise JobError(f"{source}: key '{key}' entry '{entry}' must be 'TO<FROM' with joints from {', '.join(joints)}")
+        return (where[i], where[j]), sign
+    raise JobError(f"{source}: key '{key}' is not allowed: '{field}' is a scalar")
+
+
+def make_space(job: Job, start: CPGConfig):
+    from cpgjax.optim.space import Variable, make_space as _make
+
+    joints = start.joints
+    n = len(joints)
+    variables = []
+    seen: dict[tuple, str] = {}
+    for k, v in enumerate(job.vary):
+        key = f"vary[{k}]"
+        lo, hi = v.bounds
+        lim_lo, lim_hi = _LIMITS[v.param]
+        if lo < lim_lo or hi > lim_hi:
+            raise JobError(f"{job.source}: key '{key}.bounds' [{lo:g}, {hi:g}] leaves the valid range [{lim_lo:g}, {lim_hi:g}] of '{v.param}'")
+        if v.entries is None:
+            if v.param in _SCALAR:
+                entries = [((), 1.0, v.param)]
+            elif v.param in _VECTOR:
+                entries = [((i,), 1.0, joints[i]) for i in range(n)]
+            else:
+                entries = [((i, j), 1.0, f"{joints[i]}<{joints[j]}") for i in range(n) for j in range(n) if i != j]
+        else:
+            entries = [(*_entry_index(v.param, e, joints, f"{key}.entries", job.source), e.strip()) for e in v.entries]
+        for idx, sign, label in entries:
+            if sign < 0 and (-hi < lim_lo or -lo > lim_hi):
+                raise JobError(f"{job.source}: key '{key}.bounds' negated for '{label}' leaves the valid range of '{v.param}'")
+            if (v.param, idx) in seen:
+                raise JobError(f"{job.source}: key '{key}.entries' sets {v.param}[{label}], which {seen[(v.param, idx)]} already sets")
+            seen[(v.param, idx)] = key
+        if v.tied:
+            labels = ",".join(label for _, _, label in entries)
+            variables.append(Variable(v.param, tuple(e[0] for e in entries), tuple(e[1] for e in entries), lo, hi, f"{v.param}[{labels}]" if v.param not in _SCALAR else v.param))
+        else:
+            for idx, sign, label in entries:
+                variables.append(Variable(v.param, (idx,), (sign,), lo, hi, f"{v.param}[{label}]" if v.param not in _SCALAR else v.param))
+    return _make(start.params, variables)
+
+
+# --------------------------------------------------------------------------- running
+
+# Files a run writes; --force removes exactly these, nothing else in the folder.
+OUTPUTS = ("job.json", "log.jsonl", "checkpoint.npz", "best.json", "summary.json", "objective.png", "gait.png", "trajectory.png")
+# Keys that change where or how often a run writes, not what it computes.
+_NOT_FINGERPRINTED = ("name", "output", "cache_dir", "checkpoint_every", "distributed")
+
+
+@dataclasses.dataclass(frozen=True)
+class JobOutcome:
+    out: Path
+    best: CPGConfig
+    best_value: float
+    start_value: float | None
+    iterations: int
+    sim_steps: int
+    resumed_from: int
+    summary: dict
+
+
+def fingerprint(job: Job) -> dict:
+    return {k: v for k, v in job.raw.items() if k not in _NOT_FINGERPRINTED} | {"method": job.method}
+
+
+def build(job: Job):
+    """Start config, search space and objective of a job (no search yet)."""
+    from cpgjax.optim import objective as objectives
+
+    start = start_config(job)
+    space = make_space(job, start)
+    objective = objectives.build(job.robot, job.objective, job.horizon, start, job.options, job.seed, job.source)
+    return start, space, objective
+
+
+def budget_iterations(job: Job, steps_per_eval: int) -> int:
+    """Iterations the budget buys: every method spends population x steps per iteration."""
+    if job.budget_iterations is not None:
+        return job.budget_iterations
+    return max(1, job.budget_sim_steps // (job.population * steps_per_eval))
+
+
+def make_method(job: Job, space, iterations: int):
+    from cpgjax.optim import cmaes, gradient, random_search
+
+    if job.method == "gradient":
+        g = dict(job.gradient)
+        options = tuple(sorted(g.pop("options", {}).items()))
+        try:
+            return gradient.make(gradient.GradientConfig(**g, options=options, schedule_steps=iterations), space)
+        except JobError as err:
+            raise JobError(f"{job.source}: key 'gradient': {err}") from None
+    if job.method == "cmaes":
+        return cmaes.make(cmaes.CMAESConfig(**job.cmaes), space, job.population)
+    return random_search.make(space)
+
+
+def prepare_output(out: Path, resume: bool, force: bool) -> None:
+    """Refuse to overwrite a previous run unless asked to continue it or replace it."""
+    if resume and force:
+        raise JobError("--resume and --force contradict each other: continue the run or replace it, not both")
+    if out.exists() and not out.is_dir():
+        raise JobError(f"{out}: output path exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not (resume or force):
+        raise JobError(f"{out}: output folder exists and is not empty; pass --resume to continue it or --force to overwrite it")
+    if force:
+        for name in OUTPUTS:
+            (out / name).unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def run_job(
+    job: Job,
+    out: str | Path | None = None,
+    *,
+    iterations: int | None = None,
+    resume: bool = False,
+    force: bool = False,
+    method: str | None = None,
+    callback: Callable | None = None,
+    plots: bool = True,
+    mesh=None,
+) -> JobOutcome:
+    """Run a job end to end: search, checkpoints, ``best.json``, ``summary.json`` and figures.
+
+    Args:
+      out: output folder (default: the job's ``output``).
+      iterations: run this many iterations instead of what the budget buys (the
+        learning-rate schedule still spans the budget, so that a shorter run is a
+        prefix of the full one).
+      method: override the job's method (same budget, same objective).
+      callback: called with each iteration's :class:`~cpgjax.optim.Progress`.
+      mesh: device mesh (default: all devices).
+    """
+    import json
+
+    import jax
+    import numpy as np
+
+    from cpgjax import network
+    from cpgjax._io import atomic_write_text
+    from cpgjax.optim import harness, report
+    from cpgjax.optim.space import decode, encode, values
+    from cpgjax.plots import plot_cpg
+
+    if method is not None:
+        if method not in METHODS:
+            raise JobError(f"method '{method}' is not one of {', '.join(METHODS)}")
+        job = dataclasses.replace(job, method=method)
+    out = Path(job.output if out is None else out)
+    start, space, objective = build(job)
+    planned = budget_iterations(job, objective.steps_per_eval)
+    n_iter = planned if iterations is None else iterations
+    mesh = harness.device_mesh() if mesh is None else mesh
+    if job.population % mesh.size:
+        raise JobError(f"{job.source}: key 'population' = {job.population} must be a multiple of the {mesh.size} devices it is sharded over")
+    m = make_method(job, space, planned)
+    prepare_output(out, resume, force)
+    store = harness.RunStore(out)
+    if store.writer:
+        atomic_write_text(out / "job.json", json.dumps({"source": job.source, **job.raw}, indent=1) + "\n")
+    start_z = encode(space, start.params)
+    result = harness.search(
+        m, space, objective, start_z,
+        population=job.population, iterations=n_iter, seed=job.seed, store=store, resume=resume,
+        fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback,
+    )
+    best_params = CPGParams(*(np.asarray(a, float) for a in jax.device_get(decode(space, result.best_z))))
+    start_value = float(jax.jit(objective.fn)(jax.tree.map(lambda a: np.asarray(a, np.float32), start.params)))
+    summary = {
+        "job": job.name,
+        "source": job.source,
+        "robot": job.robot,
+        "objective": job.objective,
+        "description": objective.description,
+        "method": job.method,
+        "population": job.population,
+        "seed": job.seed,
+        "iterations": result.iterations,
+        "budget_iterations": planned,
+        "sim_steps": result.sim_steps,
+        "steps_per_eval": objective.steps_per_eval,
+        "step_convention": "forward simulator steps; a gradient evaluation is counted at its forward steps (backward cost reported by benchmarks)",
+        "best_value": result.best_f,
+        "start_value": start_value,
+        "best_over_start": result.best_f / start_value if np.isfinite(start_value) and start_value > 0 else None,
+        "restarted_members": int(sum(line.get("n_bad", 0) for line in result.history)),
+        "variables": dict(zip(space.labels, np.asarray(jax.device_get(values(space, result.best_z)), float).tolist())),
+        "resumed_from": result.resumed_from,
+        "devices": mesh.size,
+    }
+    best = params_mod.validate(
+        start.replace(params=best_params, name=f"{job.name}", meta={"optimized_by": "cpgjax optimize", **{k: summary[k] for k in ("job", "robot", "objective", "method", "best_value", "iterations", "sim_steps", "seed")}}),
+        "best params",
+    )
+    if store.writer:
+        params_mod.save(best, out / "best.json")
+        atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+        if plots:
+            history = store.read_log()
+            report.plot_objective(out / "objective.png", {job.method: history}, title=f"{job.name}: {objective.description}", unit=objective.unit)
+            traj = network.simulate(best, job.horizon)
+            plot_cpg(out / "gait.png", best, traj)
+            if objective.trace is not None:
+                paths = {"start gait": objective.trace(start.params)["xy"], "best": objective.trace(best.params)["xy"]}
+                report.plot_trajectory(out / "trajectory.png", paths, title=f"{job.name}: body path")
+    return JobOutcome(out, best, result.best_f, start_value, result.iterations, result.sim_steps, result.resumed_from, summary)

@@ -1,0 +1,50 @@
+"""CMA-ES baseline: evosax's ``CMA_ES`` (the library's, not ours) on the same space.
+
+It searches the same unconstrained coordinates as the gradient method, so bounds
+hold for every sample. evosax minimises: fitness is ``-f``, and a non-finite value
+gets a large finite fitness so that it ranks last without turning the update NaN.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+from evosax.algorithms import CMA_ES
+
+from cpgjax.optim.methods import Evaluated, Evaluator, Method
+from cpgjax.optim.space import Space
+
+_WORST = 1e30
+
+
+class CMAESConfig(NamedTuple):
+    """Attributes:
+    sigma: initial step size in z coordinates (1 is about a third of the box around its middle).
+    """
+
+    sigma: float = 1.0
+
+
+class CMAESState(NamedTuple):
+    es: Any  # evosax's CMA-ES state (a pytree)
+
+
+def make(cfg: CMAESConfig, space: Space, population: int) -> Method:
+    es = CMA_ES(population_size=population, solution=jnp.zeros(space.dim))
+    es_params = es.default_params.replace(std_init=jnp.asarray(cfg.sigma))
+
+    def init(key, z0) -> CMAESState:
+        # The distribution starts at the population's first member: the start gait.
+        return CMAESState(es.init(key, z0[0], es_params))
+
+    def step(state: CMAESState, key, ev: Evaluator):
+        k_ask, k_tell = jax.random.split(key)
+        z, es_state = es.ask(k_ask, state.es, es_params)
+        f = ev.value(z)
+        ok = jnp.isfinite(f)
+        es_state, _ = es.tell(k_tell, z, jnp.where(ok, -f, _WORST), es_state, es_params)
+        return CMAESState(es_state), Evaluated(z=z, f=jnp.where(ok, f, -jnp.inf), n_bad=jnp.sum(~ok).astype(jnp.int32))
+
+    return Method("cmaes", init, step, member_state=False)

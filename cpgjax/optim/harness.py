@@ -1,0 +1,304 @@
+"""The search loop shared by every method: batched evaluation sharded over devices, the
+best point so far, one JSONL log line per iteration, atomic checkpoints and exact resume.
+
+Determinism: iteration ``i`` draws its randomness from ``fold_in(key, i)``, and the
+whole search state is checkpointed, so a run killed after any iteration and resumed
+computes the same iterations as one that was never interrupted (same backend).
+
+Devices: the population axis is sharded over a 1-D mesh of all JAX devices (all
+hosts' devices once ``jax.distributed`` is initialised). Members are independent
+in the objective, so sharding changes where they are computed, not what.
+"""
+
+from __future__ import annotations
+
+import functools
+import io
+import json
+import time
+from pathlib import Path
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from cpgjax._io import atomic_write_bytes, atomic_write_text
+from cpgjax.errors import JobError
+from cpgjax.optim.methods import Evaluated, Evaluator, Method
+from cpgjax.optim.objective import Objective
+from cpgjax.optim.space import Space, decode, sample_uniform
+
+AXIS = "pop"
+LOG = "log.jsonl"
+CHECKPOINT = "checkpoint.npz"
+CHECKPOINT_FORMAT = "cpgjax.checkpoint/1"
+
+
+class SearchState(NamedTuple):
+    method: Any
+    best_z: jax.Array  # (dim,)
+    best_f: jax.Array  # ()
+
+
+class Progress(NamedTuple):
+    """What one iteration did, as host numbers (the log line and the progress bar)."""
+
+    iteration: int  # iterations completed, 1-based
+    iterations: int  # iterations planned
+    sim_steps: int  # forward simulator steps so far
+    best: float  # best objective value so far
+    f_max: float  # best of this iteration
+    f_mean: float  # mean of this iteration's finite values
+    n_bad: int  # members repaired or restarted in this iteration
+    seconds: float  # wall time of this iteration (the first includes compilation)
+    steps_per_s: float
+
+    def log_line(self, method: str) -> dict:
+        line = {"iteration": self.iteration, "method": method, **{k: getattr(self, k) for k in self._fields if k not in ("iteration", "iterations")}}
+        if self.n_bad:
+            line["note"] = f"{self.n_bad} member(s) had a non-finite value or gradient and were restarted"
+        return line
+
+
+class Result(NamedTuple):
+    best_z: np.ndarray
+    best_f: float
+    iterations: int
+    sim_steps: int
+    history: list[dict]  # the log lines, one per iteration
+    resumed_from: int  # iteration the run continued from (0: fresh)
+
+
+def device_mesh(devices=None) -> Mesh:
+    devices = jax.devices() if devices is None else devices
+    return Mesh(np.array(devices), (AXIS,))
+
+
+def make_evaluator(space: Space, objective: Objective, mesh: Mesh | None = None) -> Evaluator:
+    def one(z):
+        return objective.fn(decode(space, z))
+
+    def shard(z):
+        if mesh is None:
+            return z
+        return jax.lax.with_sharding_constraint(z, NamedSharding(mesh, PartitionSpec(AXIS)))
+
+    return Evaluator(
+        value=lambda z: jax.vmap(one)(shard(z)),
+        value_and_grad=lambda z: jax.vmap(jax.value_and_grad(one))(shard(z)),
+    )
+
+
+def initial_population(space: Space, start_z, population: int, key) -> jax.Array:
+    """Member 0 at the start gait, the others uniform in the box."""
+    z = sample_uniform(space, key, population)
+    return z.at[0].set(jnp.asarray(start_z, z.dtype))
+
+
+def _keys(seed: int):
+    k_init, k_pop, k_iter = jax.random.split(jax.random.PRNGKey(seed), 3)
+    return k_init, k_pop, k_iter
+
+
+def init_state(method: Method, space: Space, start_z, population: int, seed: int) -> SearchState:
+    k_init, k_pop, _ = _keys(seed)
+    z0 = initial_population(space, start_z, population, k_pop)
+    state = jax.jit(method.init)(k_init, z0)
+    return SearchState(state, jnp.asarray(start_z, z0.dtype), jnp.asarray(-jnp.inf, z0.dtype))
+
+
+def state_shardings(method: Method, state: SearchState, population: int, mesh: Mesh):
+    """Population-axis leaves of a per-member state sharded, everything else replicated."""
+    split, whole = NamedSharding(mesh, PartitionSpec(AXIS)), NamedSharding(mesh, PartitionSpec())
+
+    def one(leaf):
+        shape = np.shape(leaf)
+        return split if method.member_state and len(shape) >= 1 and shape[0] == population else whole
+
+    return SearchState(jax.tree.map(one, state.method), whole, whole)
+
+
+def place(state: SearchState, shardings: SearchState) -> SearchState:
+    """Put host or device arrays where the step expects them (works across hosts too)."""
+
+    def one(leaf, sharding):
+        host = np.asarray(leaf)
+        return jax.make_array_from_callback(host.shape, sharding, lambda idx: host[idx])
+
+    return jax.tree.map(one, state, shardings)
+
+
+def make_step(method: Method, evaluator: Evaluator, seed: int, shardings: SearchState | None = None) -> Callable:
+    _, _, k_iter = _keys(seed)
+
+    @functools.partial(jax.jit, out_shardings=None if shardings is None else (shardings, None))
+    def step(state: SearchState, i):
+        mstate, ev = method.step(state.method, jax.random.fold_in(k_iter, i), evaluator)
+        k = jnp.argmax(ev.f)
+        better = ev.f[k] > state.best_f
+        best_z = jnp.where(better, ev.z[k], state.best_z)
+        best_f = jnp.where(better, ev.f[k], state.best_f)
+        ok = jnp.isfinite(ev.f)
+        f_mean = jnp.sum(jnp.where(ok, ev.f, 0.0)) / jnp.maximum(jnp.sum(ok), 1)
+        stats = {"f_max": ev.f[k], "f_mean": f_mean, "n_bad": ev.n_bad}
+        return SearchState(mstate, best_z, best_f), stats
+
+    return step
+
+
+def _host(x) -> np.ndarray:
+    x = jnp.asarray(x) if not isinstance(x, jax.Array) else x
+    if not x.is_fully_addressable:  # multi-host: gather the shards every process holds
+        from jax.experimental import multihost_utils
+
+        x = multihost_utils.process_allgather(x, tiled=True)
+    return np.asarray(x)
+
+
+# --------------------------------------------------------------------------- checkpoint and log
+
+
+class RunStore:
+    """A run's folder: the JSONL log and the checkpoint. Writes are atomic."""
+
+    def __init__(self, folder: str | Path, writer: bool | None = None):
+        self.folder = Path(folder)
+        # With several hosts every process gathers (a collective) but only one writes.
+        self.writer = jax.process_index() == 0 if writer is None else writer
+
+    @property
+    def log_path(self) -> Path:
+        return self.folder / LOG
+
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.folder / CHECKPOINT
+
+    def read_log(self) -> list[dict]:
+        if not self.log_path.exists():
+            return []
+        lines = []
+        for text in self.log_path.read_text().splitlines():
+            try:
+                lines.append(json.loads(text))
+            except json.JSONDecodeError:  # a line cut short by a kill
+                break
+        return lines
+
+    def write_log(self, lines: list[dict]) -> None:
+        if not self.writer:
+            return
+        atomic_write_text(self.log_path, "".join(json.dumps(line) + "\n" for line in lines))
+
+    def append_log(self, line: dict) -> None:
+        if not self.writer:
+            return
+        self.folder.mkdir(parents=True, exist_ok=True)
+        with open(self.log_path, "a") as f:
+            f.write(json.dumps(line) + "\n")
+
+    def save_checkpoint(self, state: SearchState, meta: dict) -> None:
+        leaves = [_host(x) for x in jax.tree.leaves(state)]
+        if not self.writer:
+            return
+        buf = io.BytesIO()
+        arrays = {f"leaf_{i:04d}": a for i, a in enumerate(leaves)}
+        np.savez(buf, meta=np.array(json.dumps({"format": CHECKPOINT_FORMAT, **meta})), **arrays)
+        atomic_write_bytes(self.checkpoint_path, buf.getvalue())
+
+    def load_checkpoint(self, template: SearchState) -> tuple[SearchState, dict]:
+        path = self.checkpoint_path
+        try:
+            with np.load(path) as data:
+                meta = json.loads(str(data["meta"]))
+                leaves = [data[k] for k in sorted(k for k in data.files if k.startswith("leaf_"))]
+        except (OSError, ValueError, KeyError) as err:
+            raise JobError(f"{path}: cannot read the checkpoint ({err})") from None
+        if meta.get("format") != CHECKPOINT_FORMAT:
+            raise JobError(f"{path}: not a {CHECKPOINT_FORMAT} checkpoint")
+        t_leaves, treedef = jax.tree.flatten(template)
+        if len(leaves) != len(t_leaves) or any(a.shape != np.shape(t) for a, t in zip(leaves, t_leaves)):
+            raise JobError(f"{path}: the checkpoint does not fit this job (method, population or parameters changed)")
+        restored = [np.asarray(a, dtype=np.asarray(t).dtype) for a, t in zip(leaves, t_leaves)]
+        return jax.tree.unflatten(treedef, [jnp.asarray(a) for a in restored]), meta
+
+
+# --------------------------------------------------------------------------- the loop
+
+
+def search(
+    method: Method,
+    space: Space,
+    objective: Objective,
+    start_z,
+    *,
+    population: int,
+    iterations: int,
+    seed: int = 0,
+    store: RunStore | None = None,
+    resume: bool = False,
+    fingerprint: dict | None = None,
+    checkpoint_every: int = 1,
+    mesh: Mesh | None = None,
+    callback: Callable[[Progress], None] | None = None,
+) -> Result:
+    """Run ``iterations`` iterations of ``method`` (counted from the start, so a resumed
+    run stops at the same place an uninterrupted one does)."""
+    if mesh is not None and population % mesh.size:
+        raise JobError(f"population {population} is not a multiple of the {mesh.size} devices")
+    if fingerprint is not None:
+        fingerprint = json.loads(json.dumps(fingerprint))  # as it reads back from the file
+    steps_per_iter = population * objective.steps_per_eval * method.evals_per_member
+    state = init_state(method, space, start_z, population, seed)
+    history: list[dict] = []
+    done = 0
+    if resume and store is not None and store.checkpoint_path.exists():
+        state, meta = store.load_checkpoint(state)
+        if fingerprint is not None and meta.get("fingerprint") != fingerprint:
+            raise JobError(f"{store.checkpoint_path}: the job changed since this checkpoint was written; use --force to start over")
+        done = int(meta["iteration"])
+        history = [line for line in store.read_log() if line.get("iteration", 0) <= done]
+        store.write_log(history)  # drop lines written after the checkpoint, they are redone
+    elif store is not None:
+        store.write_log([])
+    resumed_from = done
+    shardings = None
+    if mesh is not None:
+        shardings = state_shardings(method, state, population, mesh)
+        state = place(state, shardings)
+    step = make_step(method, make_evaluator(space, objective, mesh), seed, shardings)
+    for i in range(done, iterations):
+        t0 = time.perf_counter()
+        state, stats = step(state, jnp.int32(i))
+        stats = {k: _host(v) for k, v in stats.items()}
+        best = float(_host(state.best_f))
+        seconds = time.perf_counter() - t0
+        progress = Progress(
+            iteration=i + 1,
+            iterations=iterations,
+            sim_steps=(i + 1) * steps_per_iter,
+            best=best,
+            f_max=float(stats["f_max"]),
+            f_mean=float(stats["f_mean"]),
+            n_bad=int(stats["n_bad"]),
+            seconds=seconds,
+            steps_per_s=steps_per_iter / max(seconds, 1e-9),
+        )
+        line = progress.log_line(method.name)
+        history.append(line)
+        if store is not None:
+            store.append_log(line)
+            if (i + 1) % checkpoint_every == 0 or i + 1 == iterations:
+                store.save_checkpoint(state, {"iteration": i + 1, "fingerprint": fingerprint})
+        if callback is not None:
+            callback(progress)
+    return Result(
+        best_z=_host(state.best_z),
+        best_f=float(_host(state.best_f)),
+        iterations=max(iterations, done),
+        sim_steps=max(iterations, done) * steps_per_iter,
+        history=history,
+        resumed_from=resumed_from,
+    )
