@@ -28,7 +28,7 @@ def add_parser(sub):
     p.add_argument("--method", choices=("gradient", "cmaes", "random"), help="override the job's method (same budget)")
     p.add_argument("--resume", action="store_true", help="continue the run in DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="overwrite the run in DIR")
-    p.add_argument("--cache-dir", metavar="DIR", help="JAX compilation cache (default: $CPGJAX_CACHE_DIR or ~/.cache/cpgjax/jax)")
+    p.add_argument("--cache-dir", metavar="DIR", help="JAX compilation cache folder (default: the job's cache_dir, else $CPGJAX_CACHE_DIR or ~/.cache/cpgjax/jax)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -45,12 +45,13 @@ def _distributed(job) -> None:
 
 
 def run(args) -> int:
-    from cpgjax import _cache, jobs
+    from cpgjax import cache, jobs
 
     if args.resume and args.force:
         raise InputError("--resume and --force contradict each other")
     job = jobs.load(args.job)
-    _cache.enable(args.cache_dir or job.cache_dir)
+    if args.cache_dir or job.cache_dir:
+        cache.enable(args.cache_dir or job.cache_dir)
     _distributed(job)
     bar = None
     callback = None
