@@ -330,6 +330,10 @@ class JobOutcome:
     summary: dict
 
 
+def _metrics(rep: dict) -> dict:
+    return {k: v for k, v in rep.items() if k != "xy" and isinstance(v, (int, float, bool, str))}
+
+
 def fingerprint(job: Job) -> dict:
     return {k: v for k, v in job.raw.items() if k not in _NOT_FINGERPRINTED} | {"method": job.method}
 
@@ -437,7 +441,9 @@ def run_job(
         fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback,
     )
     best_params = CPGParams(*(np.asarray(a, float) for a in jax.device_get(decode(space, result.best_z))))
-    start_value = float(jax.jit(objective.fn)(jax.tree.map(lambda a: np.asarray(a, np.float32), start.params)))
+    start_report = objective.report(start.params)
+    best_report = objective.report(best_params)
+    start_value = float(start_report["value"])
     summary = {
         "job": job.name,
         "source": job.source,
@@ -457,6 +463,8 @@ def run_job(
         "best_over_start": result.best_f / start_value if np.isfinite(start_value) and start_value > 0 else None,
         "restarted_members": int(sum(line.get("n_bad", 0) for line in result.history)),
         "variables": dict(zip(space.labels, np.asarray(jax.device_get(values(space, result.best_z)), float).tolist())),
+        "start_metrics": _metrics(start_report),
+        "best_metrics": _metrics(best_report),
         "resumed_from": result.resumed_from,
         "devices": mesh.size,
     }
@@ -472,7 +480,7 @@ def run_job(
             report.plot_objective(out / "objective.png", {job.method: history}, title=f"{job.name}: {objective.description}", unit=objective.unit)
             traj = network.simulate(best, job.horizon)
             plot_cpg(out / "gait.png", best, traj)
-            if objective.trace is not None:
-                paths = {"start gait": objective.trace(start.params)["xy"], "best": objective.trace(best.params)["xy"]}
+            if "xy" in best_report:
+                paths = {f"start gait ({job.start})": start_report["xy"], "best": best_report["xy"]}
                 report.plot_trajectory(out / "trajectory.png", paths, title=f"{job.name}: body path")
     return JobOutcome(out, best, result.best_f, start_value, result.iterations, result.sim_steps, result.resumed_from, summary)

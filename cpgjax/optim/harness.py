@@ -77,17 +77,42 @@ def device_mesh(devices=None) -> Mesh:
 
 
 def make_evaluator(space: Space, objective: Objective, mesh: Mesh | None = None) -> Evaluator:
+    """Batched objective over (P, dim) points, each device evaluating its block of members.
+
+    The blocks are cut inside a ``shard_map`` from a replicated copy of the points, and
+    the values are gathered back to every device. So the method's own arithmetic
+    (CMA-ES's sampling and weighted means) is never partitioned by XLA: partitioned
+    matmuls and sums add in another order, and a sharded run would drift from the
+    single-device one in the last bits. Only the members' evaluations are split, and
+    those are independent of each other.
+    """
+
     def one(z):
         return objective.fn(decode(space, z))
 
-    def shard(z):
-        if mesh is None:
-            return z
-        return jax.lax.with_sharding_constraint(z, NamedSharding(mesh, PartitionSpec(AXIS)))
+    def value_and_grad_block(z):
+        return jax.vmap(jax.value_and_grad(one))(z)
+
+    if mesh is None:
+        return Evaluator(value=jax.vmap(one), value_and_grad=value_and_grad_block)
+
+    replicated = NamedSharding(mesh, PartitionSpec())
+    n_dev = mesh.size
+
+    def blocked(fn, z):
+        z = jax.lax.with_sharding_constraint(z, replicated)
+        block = z.shape[0] // n_dev
+
+        def local(zr):
+            mine = jax.lax.dynamic_slice_in_dim(zr, jax.lax.axis_index(AXIS) * block, block)
+            return fn(mine)
+
+        out = jax.shard_map(local, mesh=mesh, in_specs=PartitionSpec(), out_specs=PartitionSpec(AXIS), check_vma=False)(z)
+        return jax.tree.map(lambda a: jax.lax.with_sharding_constraint(a, replicated), out)
 
     return Evaluator(
-        value=lambda z: jax.vmap(one)(shard(z)),
-        value_and_grad=lambda z: jax.vmap(jax.value_and_grad(one))(shard(z)),
+        value=lambda z: blocked(jax.vmap(one), z),
+        value_and_grad=lambda z: blocked(value_and_grad_block, z),
     )
 
 

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from cpgjax import gaits, network
-from cpgjax.errors import JobError
+from cpgjax.errors import InputError, JobError
 from cpgjax.params import CPGConfig, CPGParams
 
 
@@ -33,16 +33,23 @@ class Objective(NamedTuple):
     fn: CPGParams -> scalar, pure, jit/vmap/grad-able; higher is better.
     steps_per_eval: simulator steps of one evaluation (forward pass only).
     description: one line for logs and plot titles.
-    trace: optional host-side ``CPGParams -> dict`` with arrays for plots
-      (``xy``: (n, 2) body path in metres, ``t``: (n,) s).
+    evaluate: optional host-side ``CPGParams -> dict`` for the report: ``value`` (what
+      ``fn`` gives), any metrics, and ``xy`` ((n, 2) body path in metres) when the
+      simulator has one. Default: ``fn`` jitted, no path.
     unit: unit of the objective value, for plot labels.
     """
 
     fn: Callable[[CPGParams], jax.Array]
     steps_per_eval: int
     description: str
-    trace: Callable[[CPGParams], dict] | None = None
+    evaluate: Callable[[CPGParams], dict] | None = None
     unit: str = ""
+
+    def report(self, params: CPGParams) -> dict:
+        if self.evaluate is not None:
+            return self.evaluate(params)
+        p = CPGParams(*(jnp.asarray(a, jnp.float32) for a in params))
+        return {"value": float(jax.jit(self.fn)(p))}
 
 
 # --------------------------------------------------------------------------- CPG-only problems
@@ -90,36 +97,60 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
 
 # --------------------------------------------------------------------------- MJX robots
 
+# Options a job's [options] table may pass to cpgjax.sim.make_objective.
+SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool}
+
+
+def _sim_options(options: Mapping[str, Any], source: str) -> dict:
+    out = {}
+    for key, value in options.items():
+        want = SIM_OPTIONS.get(key)
+        if want is None:
+            raise JobError(f"{source}: unknown key 'options.{key}' for the simulator (choose from {', '.join(SIM_OPTIONS)})")
+        if want is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, want) or (want is int and isinstance(value, bool)):
+            raise JobError(f"{source}: key 'options.{key}' must be {want.__name__}, got {value!r}")
+        out[key] = value
+    return out
+
 
 def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any], seed: int, source: str) -> Objective:
-    """The simulator's objective for a robot of the registry (``cpgjax.robots``/``cpgjax.sim``)."""
+    """The simulator's objective for a robot of the registry (``cpgjax.robots``, ``cpgjax.sim``)."""
     try:
-        from cpgjax import robots, sim
+        from cpgjax import robots
     except ImportError:
-        raise JobError(
-            f"{source}: key 'robot' = '{robot_name}' needs the MJX simulator (cpgjax.sim), which this build does not have yet"
-        ) from None
-    robot = robots.get_robot(robot_name)
-    kwargs = dict(options)
+        raise JobError(f"{source}: key 'robot' = '{robot_name}': this build has no robot registry (cpgjax.robots) yet") from None
     try:
-        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, **kwargs)
-    except TypeError as err:
-        raise JobError(f"{source}: key 'options': {err}") from None
-    steps = _steps_per_eval(sim, robot, fn, horizon, kwargs)
-    trace = getattr(sim, "trace", None)
-    trace_fn = None if trace is None else (lambda p: trace(robot, p, horizon, start))
-    return Objective(fn, steps, f"{robot_name} {objective}, {horizon:g} s", trace=trace_fn, unit="m")
+        robot = robots.get_robot(robot_name)
+    except InputError as err:
+        raise JobError(f"{source}: key 'robot': {err}") from None
+    try:
+        from cpgjax import sim
+    except ImportError as err:
+        raise JobError(f"{source}: key 'robot' = '{robot_name}' needs the MJX simulator, which cannot be imported ({err})") from None
+    kwargs = _sim_options(options, source)
+    try:
+        robot.check_config(start)
+    except InputError as err:
+        raise JobError(f"{source}: key 'start': {err}") from None
+    try:
+        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T), **kwargs)
+    except InputError as err:
+        key = "objective" if "objective" in str(err) else "horizon" if "seconds" in str(err) else "options"
+        raise JobError(f"{source}: key '{key}': {err}") from None
+    n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
+    warmup = kwargs.get("warmup", sim.DEFAULT_WARMUP)
 
+    def evaluate(params: CPGParams) -> dict:
+        # The same protocol as fn (same starts, warm-up, seed), plus the torso's path.
+        res = sim.evaluate(robot, start.replace(params=params), horizon, seed=seed, objective=objective,
+                           n_starts=n_starts, warmup=warmup, return_outputs=True)
+        pos = res.pop("outputs").pos
+        return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
 
-def _steps_per_eval(sim, robot, fn, horizon, kwargs) -> int:
-    # The sim branch exposes the count either on the function or as a helper.
-    for name in ("steps_per_eval", "physics_steps", "n_physics_steps"):
-        if hasattr(fn, name):
-            return int(getattr(fn, name))
-    for name in ("steps_per_eval", "physics_steps_per_eval", "physics_steps"):
-        if hasattr(sim, name):
-            return int(getattr(sim, name)(robot, horizon, **{k: v for k, v in kwargs.items() if k == "n_starts"}))
-    raise JobError("cpgjax.sim does not say how many physics steps an evaluation costs")
+    return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts",
+                     evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad")
 
 
 def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
