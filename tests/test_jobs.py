@@ -136,3 +136,21 @@ def test_best_json_is_a_params_file_inside_the_bounds(tmp_path):
     assert 2.0 <= best.params.omega[0] <= 15.0 and best.params.omega[0] == best.params.omega[2]
     assert best.params.phi[1, 0] == pytest.approx(-best.params.phi[2, 0])
     assert outcome.best_value >= outcome.start_value - 1e-9  # member 0 is the start gait
+
+
+def test_hexapod_job_builds_or_says_why_not():
+    """With the simulator in the build, the shipped job builds an MJX objective that counts
+    its physics steps; without it, a one-line JobError names the job file and 'robot'."""
+    import importlib.util
+
+    path = ROOT / "optimize" / "hexapod-forward.toml"
+    job = jobs.load(path)
+    if importlib.util.find_spec("cpgjax.sim") is None:
+        with pytest.raises(JobError) as err:
+            jobs.build(job)
+        assert str(path) in str(err.value) and "'robot'" in str(err.value)
+    else:
+        _, space, objective = jobs.build(job)
+        # 4 starts x 2 s x 2 physics steps per 10 ms CPG step
+        assert objective.steps_per_eval == 4 * 200 * 2
+        assert space.dim == 7

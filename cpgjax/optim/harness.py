@@ -186,7 +186,11 @@ def _host(x) -> np.ndarray:
 
 
 class RunStore:
-    """A run's folder: the JSONL log and the checkpoint. Writes are atomic."""
+    """A run's folder: the JSONL log and the checkpoint.
+
+    The checkpoint is replaced atomically; the log is appended line by line, and on
+    resume a line cut short by a kill, and any line past the checkpoint, is dropped
+    (those iterations are computed again)."""
 
     def __init__(self, folder: str | Path, writer: bool | None = None):
         self.folder = Path(folder)

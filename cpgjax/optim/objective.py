@@ -115,6 +115,21 @@ def _sim_options(options: Mapping[str, Any], source: str) -> dict:
     return out
 
 
+def _blame(err: InputError) -> str:
+    """The job key a simulator error is about (its messages name the argument)."""
+    msg = str(err)
+    if type(err).__name__ == "ModelError":  # the robot's model file is missing or unusable
+        return "robot"
+    for option in SIM_OPTIONS:
+        if option in msg:
+            return f"options.{option}"
+    if "objective" in msg:
+        return "objective"
+    if "seconds" in msg or "CPG step" in msg:
+        return "horizon"
+    return "options"
+
+
 def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any], seed: int, source: str) -> Objective:
     """The simulator's objective for a robot of the registry (``cpgjax.robots``, ``cpgjax.sim``)."""
     try:
@@ -137,8 +152,7 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     try:
         fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T), **kwargs)
     except InputError as err:
-        key = "objective" if "objective" in str(err) else "horizon" if "seconds" in str(err) else "options"
-        raise JobError(f"{source}: key '{key}': {err}") from None
+        raise JobError(f"{source}: key '{_blame(err)}': {err}") from None
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
     warmup = kwargs.get("warmup", sim.DEFAULT_WARMUP)
 

@@ -1,0 +1,141 @@
+"""Gradient search vs CMA-ES vs random search on the same job, budget and machine (issue 4.5).
+
+For each method and seed, the job runs with its budget of forward simulator steps. Then:
+
+* target = 90 % of the best objective any method found (over all seeds);
+* for each run, the simulator steps and wall time at the first iteration whose
+  best-so-far reaches the target (None if it never does);
+* the gradient's cost factor: its wall time per counted (forward) step over CMA-ES's,
+  from the median iteration time after the first (which includes compilation). Steps
+  are counted as forward steps for every method; multiply the gradient's by the factor
+  for a forward-step-equivalent cost;
+* for the hexapod, both the start gait and each best gait are re-evaluated on held-out
+  starts (another seed, more starts), so that a gain is not an artefact of the few
+  starts the search averaged over.
+
+Usage:
+  python benchmarks/optim_compare.py optimize/hexapod-forward.toml [--seeds 0 1] [--out runs/bench]
+Appends one record per run and a summary record to benchmarks/results.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from _results import record  # noqa: E402
+
+METHODS = ("gradient", "cmaes", "random")
+
+
+def reach(history: list[dict], target: float) -> tuple[int | None, float | None]:
+    """Simulator steps and wall seconds (cumulative) when best-so-far first reaches target."""
+    wall = 0.0
+    for line in history:
+        wall += line["seconds"]
+        if line["best"] >= target:
+            return line["sim_steps"], wall
+    return None, None
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("job")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--methods", nargs="+", default=list(METHODS))
+    ap.add_argument("--out", default="runs/bench")
+    ap.add_argument("--holdout-starts", type=int, default=16)
+    ap.add_argument("--no-record", action="store_true")
+    a = ap.parse_args(argv)
+
+    import dataclasses
+
+    import jax
+
+    from cpgjax import cache, jobs
+
+    cache.enable()
+    base = jobs.load(a.job)
+    runs = []
+    for seed in a.seeds:
+        for method in a.methods:
+            job = dataclasses.replace(base, seed=seed, raw={**base.raw, "seed": seed})
+            out = Path(a.out) / f"{base.name}-{method}-s{seed}"
+            t0 = time.perf_counter()
+            o = jobs.run_job(job, out, method=method, force=True)
+            total = time.perf_counter() - t0
+            history = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+            runs.append({"method": method, "seed": seed, "out": str(out), "outcome": o, "history": history, "total_s": total})
+            print(f"{method} seed {seed}: best {o.best_value:.5g} (start {o.start_value:.5g}) in {total:.0f} s", file=sys.stderr)
+
+    target = 0.9 * max(r["outcome"].best_value for r in runs)
+    iter_s = {m: [line["seconds"] for r in runs if r["method"] == m for line in r["history"][1:]] for m in a.methods}
+    steps_per_iter = {r["method"]: r["history"][0]["sim_steps"] for r in runs}
+    per_step = {m: statistics.median(v) / steps_per_iter[m] for m, v in iter_s.items() if v}
+    factor = per_step["gradient"] / per_step["cmaes"] if "gradient" in per_step and "cmaes" in per_step else None
+
+    holdout = {}
+    if base.robot != "cpg":
+        from cpgjax import params, robots, sim
+
+        robot = robots.get_robot(base.robot)
+        start = jobs.start_config(base)
+        warmup = base.options.get("warmup", sim.DEFAULT_WARMUP)
+        ev = lambda cfg: sim.evaluate(robot, cfg, base.horizon, seed=1000, objective=base.objective, n_starts=a.holdout_starts, warmup=warmup)["objective"]
+        holdout["start"] = ev(start)
+        for r in runs:
+            holdout[f"{r['method']}-s{r['seed']}"] = ev(params.load(Path(r["out"]) / "best.json"))
+
+    records = []
+    for r in runs:
+        steps, wall = reach(r["history"], target)
+        o = r["outcome"]
+        records.append({
+            "benchmark": "optim_compare",
+            "job": base.name,
+            "method": r["method"],
+            "seed": r["seed"],
+            "population": base.population,
+            "budget_sim_steps": o.sim_steps,
+            "best": o.best_value,
+            "start_value": o.start_value,
+            "target_90pct_of_best_any_method": target,
+            "steps_to_target": steps,
+            "wall_s_to_target": wall,
+            "total_wall_s_incl_compile": r["total_s"],
+            "first_iteration_s_incl_compile": r["history"][0]["seconds"],
+            "median_iteration_s": statistics.median(line["seconds"] for line in r["history"][1:]) if len(r["history"]) > 1 else None,
+            "holdout_best": holdout.get(f"{r['method']}-s{r['seed']}"),
+            "holdout_start": holdout.get("start"),
+            "step_convention": "forward simulator steps for every method",
+        })
+    summary = {
+        "benchmark": "optim_compare_summary",
+        "job": base.name,
+        "seeds": a.seeds,
+        "target": target,
+        "gradient_cost_factor_wall_per_forward_step_vs_cmaes": factor,
+        "steps_to_target": {f"{r['method']}-s{r['seed']}": rec["steps_to_target"] for r, rec in zip(runs, records)},
+        "backend": jax.default_backend(),
+    }
+    g = [rec["steps_to_target"] for rec in records if rec["method"] == "gradient"]
+    c = [rec["steps_to_target"] for rec in records if rec["method"] == "cmaes"]
+    if g and c and None not in g and None not in c:
+        summary["gradient_over_cmaes_steps"] = statistics.mean(g) / statistics.mean(c)
+        if factor:
+            summary["gradient_over_cmaes_steps_with_backward"] = statistics.mean(g) * factor / statistics.mean(c)
+    records.append(summary)
+    print(json.dumps(records, indent=1, default=str))
+    if not a.no_record:
+        record(records)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
