@@ -71,12 +71,13 @@ def test_gradient_step_is_the_optimiser_step_on_the_finite_difference_gradient(x
     new, out = m.step(state, jax.random.PRNGKey(1), ev)
     assert int(out.n_bad) == 0
     h = 1e-5
+    value = jax.jit(ev.value)
     fd = np.zeros((4, SPACE.dim))
     for k in range(SPACE.dim):
         e = jnp.zeros(SPACE.dim).at[k].set(h)
-        fd[:, k] = (np.asarray(ev.value(z + e)) - np.asarray(ev.value(z - e))) / (2 * h)
+        fd[:, k] = (np.asarray(value(z + e)) - np.asarray(value(z - e))) / (2 * h)
     np.testing.assert_allclose(np.asarray(new.z - z) / lr, fd, rtol=1e-4, atol=1e-7)
-    np.testing.assert_allclose(out.f, ev.value(z))
+    np.testing.assert_allclose(out.f, value(z))
 
 
 def _nan_above(omega_max: float) -> Objective:
