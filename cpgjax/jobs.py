@@ -330,6 +330,23 @@ class JobOutcome:
     summary: dict
 
 
+def locked_init(start: CPGConfig, params: CPGParams, warmup: float) -> "CPGState":
+    """The start's initial state, with phases moved onto the pattern ``params`` locks into
+    after ``warmup`` seconds of CPG alone (the search evaluated that pattern, so the
+    exported gait should start on it). Phases are relative to the first oscillator;
+    amplitudes and offsets stay at the start's (the robot ramps up from rest)."""
+    import numpy as np
+
+    from cpgjax import network
+
+    if warmup <= 0:
+        return start.init
+    traj = network.simulate(start.replace(params=params), warmup)
+    phi = np.asarray(traj.state.phi[-1], float)
+    rel = np.mod(phi - phi[0] + np.pi, 2 * np.pi) - np.pi
+    return start.init._replace(phi=rel)
+
+
 def _metrics(rep: dict) -> dict:
     return {k: v for k, v in rep.items() if k != "xy" and isinstance(v, (int, float, bool, str))}
 
@@ -441,8 +458,9 @@ def run_job(
         fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback,
     )
     best_params = CPGParams(*(np.asarray(a, float) for a in jax.device_get(decode(space, result.best_z))))
-    start_report = objective.report(start.params)
-    best_report = objective.report(best_params)
+    best = start.replace(params=best_params, init=locked_init(start, best_params, objective.warmup))
+    start_report = objective.report(start)
+    best_report = objective.report(best)
     start_value = float(start_report["value"])
     summary = {
         "job": job.name,
@@ -465,13 +483,13 @@ def run_job(
         "variables": dict(zip(space.labels, np.asarray(jax.device_get(values(space, result.best_z)), float).tolist())),
         "start_metrics": _metrics(start_report),
         "best_metrics": _metrics(best_report),
+        "exported_value": float(best_report["value"]),
         "resumed_from": result.resumed_from,
         "devices": mesh.size,
     }
-    best = params_mod.validate(
-        start.replace(params=best_params, name=f"{job.name}", meta={"optimized_by": "cpgjax optimize", **{k: summary[k] for k in ("job", "robot", "objective", "method", "best_value", "iterations", "sim_steps", "seed")}}),
-        "best params",
-    )
+    meta = {"optimized_by": "cpgjax optimize", **{k: summary[k] for k in ("job", "robot", "objective", "method", "best_value", "iterations", "sim_steps", "seed")}}
+    meta["exported_value"] = float(best_report["value"])
+    best = params_mod.validate(best.replace(name=job.name, meta=meta), "best params")
     if store.writer:
         params_mod.save(best, out / "best.json")
         atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
@@ -481,6 +499,6 @@ def run_job(
             traj = network.simulate(best, job.horizon)
             plot_cpg(out / "gait.png", best, traj)
             if "xy" in best_report:
-                paths = {f"start gait ({job.start})": start_report["xy"], "best": best_report["xy"]}
+                paths = {f"start gait ({job.start})": start_report["xy"], "best (as exported)": best_report["xy"]}
                 report.plot_trajectory(out / "trajectory.png", paths, title=f"{job.name}: body path")
     return JobOutcome(out, best, result.best_f, start_value, result.iterations, result.sim_steps, result.resumed_from, summary)

@@ -154,3 +154,10 @@ def test_hexapod_job_builds_or_says_why_not():
         # 4 starts x 2 s x 2 physics steps per 10 ms CPG step
         assert objective.steps_per_eval == 4 * 200 * 2
         assert space.dim == 7
+
+
+def test_cli_progress_bar_shows_best_and_steps_per_second(tmp_path, capsys):
+    path = write_job(tmp_path, iterations=2)
+    assert main(["optimize", str(path), "--out", str(tmp_path / "run")]) == 0
+    err = capsys.readouterr().err
+    assert "best " in err and "steps/s" in err and "2/2" in err

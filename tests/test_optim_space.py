@@ -76,3 +76,15 @@ def test_bad_entries_name_the_key(tmp_path, vary, key):
     with pytest.raises(JobError) as err:
         jobs.make_space(job, jobs.start_config(job))
     assert "tiny.toml" in str(err.value) and f"'{key}" in str(err.value)
+
+
+def test_exported_gait_starts_on_the_phase_pattern_its_couplings_lock():
+    """Middle drives left and right (the seed's topology), so the locked pattern is
+    phi_i = phi_middle - phi[i, middle]; after a long CPG-only warm-up the exported
+    initial phases sit there, and amplitudes still start at rest."""
+    start = gaits.hexapod_gait("forward")
+    p = start.params._replace(phi=np.array([[0, 0, 0], [1.0, 0, 0], [-2.0, 0, 0]]))
+    init = jobs.locked_init(start, p, 60.0)
+    np.testing.assert_allclose(init.phi, [0.0, -1.0, 2.0], atol=0.02)
+    np.testing.assert_array_equal(init.r, start.init.r)
+    assert jobs.locked_init(start, p, 0.0) is start.init

@@ -33,22 +33,26 @@ class Objective(NamedTuple):
     fn: CPGParams -> scalar, pure, jit/vmap/grad-able; higher is better.
     steps_per_eval: simulator steps of one evaluation (forward pass only).
     description: one line for logs and plot titles.
-    evaluate: optional host-side ``CPGParams -> dict`` for the report: ``value`` (what
-      ``fn`` gives), any metrics, and ``xy`` ((n, 2) body path in metres) when the
-      simulator has one. Default: ``fn`` jitted, no path.
+    evaluate: optional host-side ``CPGConfig -> dict`` for the report: ``value`` (what
+      ``fn`` gives for the config's params; a simulator also uses the config's initial
+      state), any metrics, and ``xy`` ((n, 2) body path in metres) when the simulator
+      has one. Default: ``fn`` jitted, no path.
     unit: unit of the objective value, for plot labels.
+    warmup: seconds the CPG runs alone before each evaluation (so that phases lock);
+      the exported gait starts on the phase pattern it has locked into by then.
     """
 
     fn: Callable[[CPGParams], jax.Array]
     steps_per_eval: int
     description: str
-    evaluate: Callable[[CPGParams], dict] | None = None
+    evaluate: Callable[[CPGConfig], dict] | None = None
     unit: str = ""
+    warmup: float = 0.0
 
-    def report(self, params: CPGParams) -> dict:
+    def report(self, config: CPGConfig) -> dict:
         if self.evaluate is not None:
-            return self.evaluate(params)
-        p = CPGParams(*(jnp.asarray(a, jnp.float32) for a in params))
+            return self.evaluate(config)
+        p = CPGParams(*(jnp.asarray(a, jnp.float32) for a in config.params))
         return {"value": float(jax.jit(self.fn)(p))}
 
 
@@ -156,15 +160,15 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
     warmup = kwargs.get("warmup", sim.DEFAULT_WARMUP)
 
-    def evaluate(params: CPGParams) -> dict:
+    def evaluate(config: CPGConfig) -> dict:
         # The same protocol as fn (same starts, warm-up, seed), plus the torso's path.
-        res = sim.evaluate(robot, start.replace(params=params), horizon, seed=seed, objective=objective,
+        res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective,
                            n_starts=n_starts, warmup=warmup, return_outputs=True)
         pos = res.pop("outputs").pos
         return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
 
     return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts",
-                     evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad")
+                     evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup))
 
 
 def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
