@@ -48,6 +48,7 @@ _TOP = {
     "seed": int,
     "output": str,
     "checkpoint_every": int,
+    "constrain": str,
     "cache_dir": str,
     "distributed": bool,
     "options": dict,
@@ -96,6 +97,7 @@ class Job:
     seed: int
     output: str
     checkpoint_every: int
+    constrain: str
     cache_dir: str | None
     distributed: bool
     options: dict
@@ -204,6 +206,7 @@ def loads(text: str, source: str = "job", folder: str = ".") -> Job:
         seed=raw.get("seed", 0),
         output=raw.get("output", str(Path("runs") / name)),
         checkpoint_every=_positive(raw.get("checkpoint_every", 1), "checkpoint_every", source),
+        constrain=raw.get("constrain", "reparam"),
         cache_dir=raw.get("cache_dir"),
         distributed=raw.get("distributed", False),
         options=raw.get("options", {}),
@@ -216,6 +219,10 @@ def loads(text: str, source: str = "job", folder: str = ".") -> Job:
         folder=folder,
     )
     from cpgjax.optim.gradient import OPTIMIZERS, SCHEDULES
+    from cpgjax.optim.space import MODES
+
+    if job.constrain not in MODES:
+        raise JobError(f"{source}: key 'constrain' = '{job.constrain}' is not one of {', '.join(MODES)}")
 
     if grad.get("optimizer", "adam") not in OPTIMIZERS:
         raise JobError(f"{source}: key 'gradient.optimizer' = '{grad['optimizer']}' is not one of {', '.join(OPTIMIZERS)}")
@@ -307,7 +314,7 @@ def make_space(job: Job, start: CPGConfig):
         else:
             for idx, sign, label in entries:
                 variables.append(Variable(v.param, (idx,), (sign,), lo, hi, f"{v.param}[{label}]" if v.param not in _SCALAR else v.param))
-    return _make(start.params, variables)
+    return _make(start.params, variables, job.constrain)
 
 
 # --------------------------------------------------------------------------- running
@@ -383,7 +390,11 @@ def make_method(job: Job, space, iterations: int):
         except JobError as err:
             raise JobError(f"{job.source}: key 'gradient': {err}") from None
     if job.method == "cmaes":
-        return cmaes.make(cmaes.CMAESConfig(**job.cmaes), space, job.population)
+        # sigma 1 is about a quarter of each range through the sigmoid; in the unit box, 0.3
+        # let CMA-ES sample outside the box so often that it stalled on the flat clipped
+        # faces (tests), 0.15 did not
+        sigma = job.cmaes.get("sigma", 1.0 if space.mode == "reparam" else 0.15)
+        return cmaes.make(cmaes.CMAESConfig(sigma=sigma), space, job.population)
     return random_search.make(space)
 
 

@@ -138,3 +138,37 @@ def test_every_method_gets_the_same_simulator_step_budget(tmp_path):
         assert out.summary["method"] == method
     # 2000 // (8 members x 50 CPG steps) = 5 iterations, the same for each method
     assert steps == {"gradient": 2000, "cmaes": 2000, "random": 2000}
+
+
+def test_projection_reaches_an_optimum_on_a_bound_that_the_sigmoid_only_nears():
+    """f = omega: the maximum is the upper bound. Projected Adam gets there and stays
+    inside the box; through the sigmoid the gradient fades as omega nears the bound."""
+    obj = Objective(lambda p: p.omega[0], 1, "omega")
+    results = {}
+    for mode in ("project", "reparam"):
+        s = SPACE._replace(mode=mode)
+        m = gradient.make(gradient.GradientConfig(learning_rate=0.1, schedule="constant"), s)
+        r = harness.search(m, s, obj, sp.encode(s, START.params), population=4, iterations=30, seed=0)
+        results[mode] = r.best_f
+        state = harness.init_state(m, s, sp.encode(s, START.params), 4, 0)
+        step = harness.make_step(m, harness.make_evaluator(s, obj), 0)
+        for i in range(30):
+            state, _ = step(state, jnp.int32(i))
+        if mode == "project":
+            assert float(jnp.min(state.method.z)) >= 0.0 and float(jnp.max(state.method.z)) <= 1.0
+    assert results["project"] == pytest.approx(15.0, abs=1e-5)
+    assert results["reparam"] < 15.0 - 1e-3
+
+
+def test_project_mode_decodes_points_outside_the_box_onto_it():
+    s = SPACE._replace(mode="project")
+    v = np.asarray(sp.values(s, jnp.array([1.7, -0.3, 0.5])))
+    np.testing.assert_allclose(v, [15.0, -3.2, 0.0], atol=1e-6)
+    np.testing.assert_allclose(sp.encode(s, START.params)[0], (2 * np.pi - 2.0) / 13.0, rtol=1e-6)
+
+
+def test_cmaes_in_project_mode_stays_in_bounds():
+    s = SPACE._replace(mode="project")
+    r = harness.search(cmaes.make(cmaes.CMAESConfig(sigma=0.15), s, 8), s, QUAD, sp.encode(s, START.params), population=8, iterations=30, seed=0)
+    v = np.asarray(sp.values(s, r.best_z))
+    assert np.all(v >= s.lo) and np.all(v <= s.hi) and r.best_f > -0.05

@@ -1,7 +1,8 @@
 """CMA-ES baseline: evosax's ``CMA_ES`` (the library's, not ours) on the same space.
 
-It searches the same unconstrained coordinates as the gradient method, so bounds
-hold for every sample. evosax minimises: fitness is ``-f``, and a non-finite value
+It searches the same coordinates as the gradient method: with ``reparam`` every
+sample is inside the bounds; with ``project`` a sample outside is scored (and
+decoded) at the nearest point of the box, and CMA-ES is told the sample itself. evosax minimises: fitness is ``-f``, and a non-finite value
 gets a large finite fitness so that it ranks last without turning the update NaN.
 """
 

@@ -17,7 +17,7 @@ import optax
 
 from cpgjax.errors import JobError
 from cpgjax.optim.methods import Evaluated, Evaluator, Method
-from cpgjax.optim.space import Space, sample_uniform
+from cpgjax.optim.space import Space, project, sample_uniform
 
 # Optimisers a job may name; each takes ``learning_rate`` as its first argument.
 OPTIMIZERS = ("adam", "adamw", "sgd", "rmsprop", "lion", "adabelief", "nadam", "radam", "yogi", "adagrad", "lamb", "novograd", "amsgrad")
@@ -27,7 +27,8 @@ SCHEDULES = ("constant", "cosine", "exponential", "warmup_cosine")
 class GradientConfig(NamedTuple):
     """Attributes:
     optimizer: an optax optimiser name (see :data:`OPTIMIZERS`).
-    learning_rate: peak step size, in z coordinates (logits of the unit box).
+    learning_rate: peak step size in the space's coordinates (logits of the unit box
+      for ``reparam``, fractions of each range for ``project``).
     schedule: learning-rate schedule over ``schedule_steps`` iterations.
     schedule_steps: length of the schedule, normally the job's iteration budget.
     end_fraction: the final learning rate as a fraction of the peak (cosine, exponential).
@@ -99,7 +100,7 @@ def make(cfg: GradientConfig, space: Space) -> Method:
         # optax minimises; we maximise, and a bad member must not poison its moments.
         g = jnp.where(bad[:, None], 0.0, -g)
         updates, opt_state = jax.vmap(opt.update)(g, state.opt_state, state.z)
-        z = optax.apply_updates(state.z, updates)
+        z = project(space, optax.apply_updates(state.z, updates))
         bad = bad | ~jnp.all(jnp.isfinite(z), axis=-1)
         fresh = sample_uniform(space, key, z.shape[0]).astype(z.dtype)
         fresh_opt = jax.vmap(opt.init)(fresh)

@@ -5,13 +5,20 @@ parameter arrays (a tie), possibly with a sign flip (mirror symmetry, e.g.
 ``phi[left, middle] = -phi[right, middle]``). Entries no variable touches keep
 the start gait's value.
 
-Every method searches the same unconstrained coordinates ``z`` (one per
-variable); bounds are kept by reparametrisation,
+Every method searches the same coordinates ``z`` (one per variable), and the
+space's ``mode`` says how bounds are kept:
 
-.. math::  v = lo + (hi - lo)\,\sigma(z),
+* ``"reparam"`` (default): ``z`` is unconstrained and
 
-so a gradient step, a CMA-ES sample or a random draw can never leave the box, and
-no method needs a projection of its own.
+  .. math::  v = lo + (hi - lo)\,\sigma(z),
+
+  so a gradient step, a CMA-ES sample or a random draw can never leave the box. The
+  price: the gradient vanishes as ``v`` nears a bound, and optima on a bound are
+  approached slowly.
+* ``"project"``: ``z`` is the position in the unit box, ``v = lo + (hi - lo) z``; the
+  gradient method projects (clips) ``z`` into ``[0, 1]`` after every step, and any other
+  point is clipped when it is decoded (CMA-ES samples outside the box score as the
+  nearest point on it).
 """
 
 from __future__ import annotations
@@ -47,11 +54,15 @@ class Variable(NamedTuple):
     label: str
 
 
+MODES = ("reparam", "project")
+
+
 class Space(NamedTuple):
-    """Variables plus the start parameters they are written into."""
+    """Variables plus the start parameters they are written into, and how bounds are kept."""
 
     variables: tuple[Variable, ...]
     base: CPGParams
+    mode: str = "reparam"
 
     @property
     def dim(self) -> int:
@@ -74,12 +85,15 @@ def values(space: Space, z) -> jax.Array:
     """Variable values (in their units) from unconstrained coordinates, (..., dim)."""
     lo = jnp.asarray(space.lo, jnp.result_type(z))
     hi = jnp.asarray(space.hi, jnp.result_type(z))
-    return lo + (hi - lo) * jax.nn.sigmoid(z)
+    u = jnp.clip(z, 0.0, 1.0) if space.mode == "project" else jax.nn.sigmoid(z)
+    return lo + (hi - lo) * u
 
 
 def coords(space: Space, v) -> np.ndarray:
     """Inverse of :func:`values`; values on a bound map to a large finite z."""
     u = (np.asarray(v, float) - space.lo) / (space.hi - space.lo)
+    if space.mode == "project":
+        return np.clip(u, 0.0, 1.0)
     u = np.clip(u, _EDGE, 1 - _EDGE)
     return np.log(u) - np.log1p(-u)
 
@@ -108,9 +122,18 @@ def encode(space: Space, params: CPGParams) -> np.ndarray:
 def sample_uniform(space: Space, key, n: int) -> jax.Array:
     """n points uniform in the box (in z coordinates), (n, dim)."""
     u = jax.random.uniform(key, (n, space.dim), minval=_EDGE, maxval=1 - _EDGE)
+    if space.mode == "project":
+        return u
     return jnp.log(u) - jnp.log1p(-u)
 
 
-def make_space(base: CPGParams, variables: Sequence[Variable]) -> Space:
+def project(space: Space, z):
+    """Back into the box (a no-op for ``reparam``, where every z is inside)."""
+    return jnp.clip(z, 0.0, 1.0) if space.mode == "project" else z
+
+
+def make_space(base: CPGParams, variables: Sequence[Variable], mode: str = "reparam") -> Space:
+    if mode not in MODES:
+        raise ValueError(f"unknown bounds mode '{mode}' (choose from {', '.join(MODES)})")
     base = CPGParams(*(np.asarray(a, float) for a in base))
-    return Space(tuple(variables), base)
+    return Space(tuple(variables), base, mode)
