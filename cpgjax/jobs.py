@@ -48,7 +48,6 @@ _TOP = {
     "seed": int,
     "output": str,
     "checkpoint_every": int,
-    "constrain": str,
     "cache_dir": str,
     "distributed": bool,
     "options": dict,
@@ -67,9 +66,14 @@ _GRADIENT = {
     "end_fraction": float,
     "warmup_steps": int,
     "clip_norm": float,
+    "constrain": str,
     "options": dict,
 }
-_CMAES = {"sigma": float}
+_CMAES = {"sigma": float, "constrain": str}
+# How each method keeps bounds by default (measured on the hexapod, docs/optimize.md):
+# projected gradient steps reach optima on a bound the sigmoid only nears; CMA-ES
+# stalls on the clipped faces of the box and does well through the sigmoid.
+CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam"}
 _RANDOM: dict[str, type] = {}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
 
@@ -97,7 +101,6 @@ class Job:
     seed: int
     output: str
     checkpoint_every: int
-    constrain: str
     cache_dir: str | None
     distributed: bool
     options: dict
@@ -206,7 +209,6 @@ def loads(text: str, source: str = "job", folder: str = ".") -> Job:
         seed=raw.get("seed", 0),
         output=raw.get("output", str(Path("runs") / name)),
         checkpoint_every=_positive(raw.get("checkpoint_every", 1), "checkpoint_every", source),
-        constrain=raw.get("constrain", "reparam"),
         cache_dir=raw.get("cache_dir"),
         distributed=raw.get("distributed", False),
         options=raw.get("options", {}),
@@ -221,8 +223,10 @@ def loads(text: str, source: str = "job", folder: str = ".") -> Job:
     from cpgjax.optim.gradient import OPTIMIZERS, SCHEDULES
     from cpgjax.optim.space import MODES
 
-    if job.constrain not in MODES:
-        raise JobError(f"{source}: key 'constrain' = '{job.constrain}' is not one of {', '.join(MODES)}")
+    for table, default in CONSTRAIN_DEFAULT.items():
+        mode = raw.get(table, {}).get("constrain", default)
+        if mode not in MODES:
+            raise JobError(f"{source}: key '{table}.constrain' = '{mode}' is not one of {', '.join(MODES)}")
 
     if grad.get("optimizer", "adam") not in OPTIMIZERS:
         raise JobError(f"{source}: key 'gradient.optimizer' = '{grad['optimizer']}' is not one of {', '.join(OPTIMIZERS)}")
@@ -280,6 +284,12 @@ def _entry_index(field: str, entry: str, joints: tuple[str, ...], key: str, sour
     raise JobError(f"{source}: key '{key}' is not allowed: '{field}' is a scalar")
 
 
+def constrain(job: Job) -> str:
+    """How the job's method keeps bounds: its table's ``constrain``, else the default."""
+    table = {"gradient": job.gradient, "cmaes": job.cmaes}.get(job.method, {})
+    return table.get("constrain", CONSTRAIN_DEFAULT[job.method])
+
+
 def make_space(job: Job, start: CPGConfig):
     from cpgjax.optim.space import Variable, make_space as _make
 
@@ -314,7 +324,7 @@ def make_space(job: Job, start: CPGConfig):
         else:
             for idx, sign, label in entries:
                 variables.append(Variable(v.param, (idx,), (sign,), lo, hi, f"{v.param}[{label}]" if v.param not in _SCALAR else v.param))
-    return _make(start.params, variables, job.constrain)
+    return _make(start.params, variables, constrain(job))
 
 
 # --------------------------------------------------------------------------- running
@@ -383,7 +393,7 @@ def make_method(job: Job, space, iterations: int):
     from cpgjax.optim import cmaes, gradient, random_search
 
     if job.method == "gradient":
-        g = dict(job.gradient)
+        g = {k: v for k, v in job.gradient.items() if k != "constrain"}
         options = tuple(sorted(g.pop("options", {}).items()))
         try:
             return gradient.make(gradient.GradientConfig(**g, options=options, schedule_steps=iterations), space)

@@ -31,6 +31,18 @@ def test_shipped_jobs_validate_and_build_their_space(path):
     assert job.population >= 1 and job.horizon > 0
 
 
+def test_each_method_keeps_bounds_its_own_way(tmp_path):
+    import dataclasses
+
+    job = jobs.load(write_job(tmp_path))
+    modes = {m: jobs.constrain(dataclasses.replace(job, method=m)) for m in jobs.METHODS}
+    assert modes == {"gradient": "project", "cmaes": "reparam", "random": "reparam"}
+    path = write_job(tmp_path, extra="")
+    path.write_text(path.read_text().replace('optimizer = "adam"', 'optimizer = "adam"\nconstrain = "reparam"'))
+    job = jobs.load(path)
+    assert jobs.make_space(job, jobs.start_config(job)).mode == "reparam"
+
+
 def test_jobs_error_is_an_input_error():
     assert issubclass(JobError, InputError)
 
@@ -58,6 +70,7 @@ BAD = [
     (lambda t: _replace(t, 'schedule = "cosine"', 'schedule = "linear"'), "gradient.schedule"),
     (lambda t: _replace(t, "learning_rate = 0.2", "learning_rate = 0.2\nbeta = 3"), "gradient.beta"),
     (lambda t: _replace(t, "sigma = 1.0", "sigma = -1.0"), "cmaes.sigma"),
+    (lambda t: _replace(t, "sigma = 1.0", 'constrain = "clip"'), "cmaes.constrain"),
     (lambda t: _replace(t, "iterations = 6", "iterations = 6\nsim_steps = 100"), "budget"),
     (lambda t: _replace(t, "iterations = 6", "evaluations = 6"), "budget.evaluations"),
     (lambda t: _replace(t, "target_omega = 9.0", "target_omega = 9.0\ntarget = 1"), "options.target"),

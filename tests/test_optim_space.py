@@ -18,7 +18,7 @@ from _jobs import write_job
 @pytest.fixture
 def space(tmp_path):
     job = jobs.load(write_job(tmp_path))
-    return jobs.make_space(job, jobs.start_config(job))
+    return jobs.make_space(job, jobs.start_config(job))._replace(mode="reparam")
 
 
 def test_labels_and_dimension(space):
