@@ -15,6 +15,8 @@ COMMAND_MODULES = (
     "gait",
     "simulate",
     "plot",
+    "export",
+    "firmware-check",
     "optimize",
 )
 

@@ -1,0 +1,196 @@
+/* cpgjax CPG update, fixed point (no float in the step). Copied by
+ * `cpgjax export --fixed-point` as cpg.c; formats in cpgjax/export/fixed.py.
+ * avr-gcc's int is 16 bits, so every product names its 32-bit type. */
+#define CPG_GAITS_DATA
+#include "cpg.h"
+
+#if defined(__GNUC__)
+#define CPG_INLINE static inline __attribute__((always_inline))
+#else
+#define CPG_INLINE static inline
+#endif
+
+/* (a * b) / 2^16, rounded to nearest (ties up). */
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+/* avr-gcc 5.4 spills registers around its 16x16 helpers (about 100 cycles for
+ * this product in C); eight MULs of the unsigned bytes and two sign corrections
+ * take about 60. The host builds the portable form below, and firmware-check
+ * compares the two bit for bit. */
+CPG_INLINE int32_t mul32x16(int32_t a, int16_t b)
+{
+    int32_t r;
+    uint8_t p1, z;
+    __asm__(
+        "clr %[z]\n\t"
+        "mul %A[a], %A[b]\n\t"
+        "mov %[p1], r1\n\t"
+        "clr %A[r]\n\t"
+        "clr %B[r]\n\t"
+        "clr %C[r]\n\t"
+        "clr %D[r]\n\t"
+        "mul %B[a], %A[b]\n\t"
+        "add %[p1], r0\n\t"
+        "adc %A[r], r1\n\t"
+        "adc %B[r], %[z]\n\t"
+        "mul %A[a], %B[b]\n\t"
+        "add %[p1], r0\n\t"
+        "adc %A[r], r1\n\t"
+        "adc %B[r], %[z]\n\t"
+        "mul %C[a], %A[b]\n\t"
+        "add %A[r], r0\n\t"
+        "adc %B[r], r1\n\t"
+        "adc %C[r], %[z]\n\t"
+        "mul %B[a], %B[b]\n\t"
+        "add %A[r], r0\n\t"
+        "adc %B[r], r1\n\t"
+        "adc %C[r], %[z]\n\t"
+        "mul %D[a], %A[b]\n\t"
+        "add %B[r], r0\n\t"
+        "adc %C[r], r1\n\t"
+        "adc %D[r], %[z]\n\t"
+        "mul %C[a], %B[b]\n\t"
+        "add %B[r], r0\n\t"
+        "adc %C[r], r1\n\t"
+        "adc %D[r], %[z]\n\t"
+        "mul %D[a], %B[b]\n\t"
+        "add %C[r], r0\n\t"
+        "adc %D[r], r1\n\t"
+        /* + 2^15: the carry out of p1 + 0x80 is the top bit of p1 */
+        "lsl %[p1]\n\t"
+        "adc %A[r], %[z]\n\t"
+        "adc %B[r], %[z]\n\t"
+        "adc %C[r], %[z]\n\t"
+        "adc %D[r], %[z]\n\t"
+        /* signed = unsigned - [a < 0] b 2^32 - [b < 0] a 2^16 */
+        "sbrs %D[a], 7\n\t"
+        "rjmp 1f\n\t"
+        "sub %C[r], %A[b]\n\t"
+        "sbc %D[r], %B[b]\n\t"
+        "1:\n\t"
+        "sbrs %B[b], 7\n\t"
+        "rjmp 2f\n\t"
+        "sub %A[r], %A[a]\n\t"
+        "sbc %B[r], %B[a]\n\t"
+        "sbc %C[r], %C[a]\n\t"
+        "sbc %D[r], %D[a]\n\t"
+        "2:\n\t"
+        "clr r1"
+        : [r] "=&r"(r), [p1] "=&r"(p1), [z] "=&r"(z)
+        : [a] "r"(a), [b] "r"(b));
+    return r;
+}
+#else
+CPG_INLINE int32_t mul32x16(int32_t a, int16_t b)
+{
+    const int32_t hi = (int32_t)(int16_t)(a >> 16) * b;
+    const int32_t lo = (int32_t)(uint16_t)a * b;
+    return hi + ((lo + 0x8000L) >> 16);
+}
+#endif
+
+/* a * c for a constant c = m * 2^-(16 + s), rounded. */
+#define MUL_CONST(a, m, s) ((s) ? (mul32x16((a), (m)) + ((int32_t)1 << ((s) ? (s) - 1 : 0))) >> (s) : mul32x16((a), (m)))
+
+/* sin of a phase (2^32 per turn), Q15, from the table with linear interpolation. */
+CPG_INLINE int16_t sin_q15(uint32_t phase)
+{
+    const uint8_t idx = (uint8_t)(phase >> 24);
+    const uint16_t frac = (uint16_t)(phase >> 8);
+    const int16_t a = (int16_t)CPG_ROM_WORD(&cpg_sin_q15[idx]);
+    const int16_t d = (int16_t)((int16_t)CPG_ROM_WORD(&cpg_sin_q15[idx + 1]) - a);
+    return (int16_t)(a + (int16_t)mul32x16((int32_t)frac, d));
+}
+
+#if CPG_K_SHIFT >= 0
+#define CPG_K_SCALE(t) ((t) * ((int32_t)1 << CPG_K_SHIFT))
+#else
+#define CPG_K_SCALE(t) ((t) >> (-CPG_K_SHIFT))
+#endif
+
+static void update_output(cpg_t *c)
+{
+    uint8_t i;
+    for (i = 0; i < CPG_N; i++)
+        c->theta[i] = (c->x[i] >> 2) + (mul32x16(c->r[i], sin_q15(c->phi[i])) >> 1);
+}
+
+void cpg_init(cpg_t *c, uint8_t gait)
+{
+    const cpg_init_t *s = &cpg_inits[gait];
+    uint8_t i;
+    for (i = 0; i < CPG_N; i++) {
+        c->phi[i] = CPG_ROM_DWORD(&s->phi[i]);
+        c->r[i] = (int32_t)CPG_ROM_DWORD(&s->r[i]);
+        c->dr[i] = (int32_t)CPG_ROM_DWORD(&s->dr[i]);
+        c->x[i] = (int32_t)CPG_ROM_DWORD(&s->x[i]);
+        c->dx[i] = (int32_t)CPG_ROM_DWORD(&s->dx[i]);
+    }
+    c->gait = gait;
+    update_output(c);
+}
+
+void cpg_set_gait(cpg_t *c, uint8_t gait)
+{
+    if (gait < CPG_N_GAITS)
+        c->gait = gait;
+}
+
+/* Scratch for the new phases. Static rather than on the stack: a frame over 63
+ * bytes makes avr-gcc address every local with extra pointer arithmetic. */
+static uint32_t new_phi[CPG_N];
+
+void cpg_step(cpg_t *c)
+{
+    const cpg_gait_t *g = &cpg_gaits[c->gait];
+    uint8_t i;
+    const cpg_edge_t *ed = &cpg_edges[CPG_ROM_WORD(&g->row[0])];
+
+    /* Every phase advances from the old phases and amplitudes: all new phases
+     * first, then r, dr, x, dx in place, each of which reads only its own old
+     * values -- the seed's new_* update with one scratch array instead of five. */
+    for (i = 0; i < CPG_N; i++) {
+        int32_t adv = (int32_t)CPG_ROM_DWORD(&g->omega[i]);
+        const uint32_t phi_i = c->phi[i];
+        const cpg_edge_t *const end = &cpg_edges[CPG_ROM_WORD(&g->row[i + 1])];
+        for (; ed < end; ed++) {
+            const uint8_t j = CPG_ROM_BYTE(&ed->j);
+            const uint32_t d = c->phi[j] - phi_i - CPG_ROM_DWORD(&ed->phi);
+            /* k * sin first, rounded to 16 bits ((2k s) / 2^16 = k s / 2^15): its
+             * error is below 2^-15 of k, where a 16-bit r would lose 2^-13 of r. */
+            const int16_t ks = (int16_t)mul32x16((int32_t)(int16_t)CPG_ROM_WORD(&ed->k) * 2, sin_q15(d));
+            adv += CPG_K_SCALE(mul32x16(c->r[j], ks));
+        }
+        new_phi[i] = phi_i + (uint32_t)adv;
+    }
+
+    {
+        const int16_t r_c1 = (int16_t)CPG_ROM_WORD(&g->r_c1), r_c2 = (int16_t)CPG_ROM_WORD(&g->r_c2);
+        const int16_t x_c1 = (int16_t)CPG_ROM_WORD(&g->x_c1), x_c2 = (int16_t)CPG_ROM_WORD(&g->x_c2);
+        for (i = 0; i < CPG_N; i++) {
+            const int32_t r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
+            const int32_t X = (int32_t)CPG_ROM_DWORD(&g->X[i]);
+            c->dr[i] = dr + MUL_CONST((int32_t)CPG_ROM_DWORD(&g->R[i]) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S);
+            c->r[i] = r + dr;
+            /* At rest on its target the offset's step is exactly zero. */
+            if (dx != 0 || x != X) {
+                c->dx[i] = dx + MUL_CONST(X - x, x_c1, CPG_X_C1_S) - MUL_CONST(dx, x_c2, CPG_X_C2_S);
+                c->x[i] = x + dx;
+            }
+            c->phi[i] = new_phi[i];
+            c->theta[i] = (c->x[i] >> 2) + (mul32x16(c->r[i], sin_q15(c->phi[i])) >> 1);
+        }
+    }
+}
+
+uint16_t cpg_servo_us(const cpg_t *c, uint8_t i)
+{
+    /* theta Q24 -> Q12 keeps the product in 32 bits (|theta| < 8 rad). */
+    int32_t us = (int32_t)CPG_ROM_WORD(&cpg_servo_center_us[i])
+                 + (int8_t)CPG_ROM_BYTE(&cpg_servo_sign[i])
+                       * (((c->theta[i] >> 12) * (int32_t)CPG_SERVO_US_PER_RAD_Q4 + 0x8000L) >> 16);
+    if (us < CPG_SERVO_MIN_US)
+        us = CPG_SERVO_MIN_US;
+    if (us > CPG_SERVO_MAX_US)
+        us = CPG_SERVO_MAX_US;
+    return (uint16_t)us;
+}
