@@ -166,7 +166,7 @@ def test_hexapod_job_builds_or_says_why_not():
         _, space, objective = jobs.build(job)
         # 4 starts x 2 s x 2 physics steps per 10 ms CPG step
         assert objective.steps_per_eval == 4 * 200 * 2
-        assert space.dim == 7
+        assert space.dim == 8  # omega, two phase biases, two amplitudes, three offsets
 
 
 def test_cli_progress_bar_shows_best_and_steps_per_second(tmp_path, capsys):
