@@ -517,8 +517,11 @@ def run_job(
         if plots:
             history = store.read_log()
             report.plot_objective(out / "objective.png", {job.method: history}, title=f"{job.name}: {objective.description}", unit=objective.unit)
-            traj = network.simulate(best, job.horizon)
-            plot_cpg(out / "gait.png", best, traj)
+            # The joint traces the robot follows while it is scored: after the warm-up.
+            traj = network.simulate(best, objective.warmup + job.horizon)
+            keep = traj.t >= objective.warmup - 1e-9
+            traj = jax.tree.map(lambda a: a[keep], traj)
+            plot_cpg(out / "gait.png", best.replace(name=f"{job.name} (after {objective.warmup:g} s warm-up)" if objective.warmup else job.name), traj)
             if "xy" in best_report:
                 paths = {f"start gait ({job.start})": start_report["xy"], "best (as exported)": best_report["xy"]}
                 report.plot_trajectory(out / "trajectory.png", paths, title=f"{job.name}: body path")
