@@ -14,7 +14,8 @@ For each method and seed, the job runs with its budget of forward simulator step
   starts the search averaged over.
 
 Usage:
-  python benchmarks/optim_compare.py optimize/hexapod-forward.toml [--seeds 0 1] [--out runs/bench]
+  python benchmarks/optim_compare.py optimize/hexapod-forward.toml [--seeds 0 1 2] [--out runs/bench]
+      [--population 256 --sim-steps 30000000]     # e.g. on a GPU, where 8 members idle it
 Appends one record per run and a summary record to benchmarks/results.json.
 """
 
@@ -50,6 +51,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--methods", nargs="+", default=list(METHODS))
     ap.add_argument("--out", default="runs/bench")
+    ap.add_argument("--population", type=int, help="override the job's population (e.g. larger on a GPU)")
+    ap.add_argument("--sim-steps", type=int, help="override the job's budget (forward simulator steps per method)")
     ap.add_argument("--holdout-starts", type=int, default=16)
     ap.add_argument("--no-record", action="store_true")
     a = ap.parse_args(argv)
@@ -62,6 +65,15 @@ def main(argv=None) -> int:
 
     cache.enable()
     base = jobs.load(a.job)
+    if a.population or a.sim_steps:
+        raw = dict(base.raw)
+        if a.population:
+            raw["population"] = a.population
+        if a.sim_steps:
+            raw["budget"] = {"sim_steps": a.sim_steps}
+        base = dataclasses.replace(base, population=raw.get("population", base.population), raw=raw,
+                                   budget_sim_steps=a.sim_steps or base.budget_sim_steps,
+                                   budget_iterations=None if a.sim_steps else base.budget_iterations)
     runs = []
     for seed in a.seeds:
         for method in a.methods:
@@ -102,6 +114,7 @@ def main(argv=None) -> int:
             "method": r["method"],
             "seed": r["seed"],
             "population": base.population,
+            "backend": jax.default_backend(),
             "budget_sim_steps": o.sim_steps,
             "best": o.best_value,
             "start_value": o.start_value,
