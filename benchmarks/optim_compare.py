@@ -36,10 +36,16 @@ METHODS = ("gradient", "cmaes", "random")
 
 
 def reach(history: list[dict], target: float) -> tuple[int | None, float | None]:
-    """Simulator steps and wall seconds (cumulative) when best-so-far first reaches target."""
+    """Simulator steps and wall seconds when best-so-far first reaches ``target``. The
+    first iteration's time includes compilation (or a cache load); it is counted at the
+    median iteration time instead, and compilation is reported separately."""
+    if not history:
+        return None, None
+    rest = [line["seconds"] for line in history[1:]]
+    first = statistics.median(rest) if rest else history[0]["seconds"]
     wall = 0.0
-    for line in history:
-        wall += line["seconds"]
+    for k, line in enumerate(history):
+        wall += first if k == 0 else line["seconds"]
         if line["best"] >= target:
             return line["sim_steps"], wall
     return None, None
@@ -120,7 +126,7 @@ def main(argv=None) -> int:
             "start_value": o.start_value,
             "target_90pct_of_best_any_method": target,
             "steps_to_target": steps,
-            "wall_s_to_target": wall,
+            "wall_s_to_target_excl_compile": wall,
             "total_wall_s_incl_compile": r["total_s"],
             "first_iteration_s_incl_compile": r["history"][0]["seconds"],
             "median_iteration_s": statistics.median(line["seconds"] for line in r["history"][1:]) if len(r["history"]) > 1 else None,
