@@ -2,7 +2,8 @@
 
 For each method and seed, the job runs with its budget of forward simulator steps. Then:
 
-* target = 90 % of the best objective any method found (over all seeds);
+* target = 90 % of the best objective any method found (over all seeds); for an
+  objective that is not positive, 90 % of the way from the start gait's value to it;
 * for each run, the simulator steps and wall time at the first iteration whose
   best-so-far reaches the target (None if it never does);
 * the gradient's cost factor: its wall time per counted (forward) step over CMA-ES's,
@@ -92,7 +93,11 @@ def main(argv=None) -> int:
             runs.append({"method": method, "seed": seed, "out": str(out), "outcome": o, "history": history, "total_s": total})
             print(f"{method} seed {seed}: best {o.best_value:.5g} (start {o.start_value:.5g}) in {total:.0f} s", file=sys.stderr)
 
-    target = 0.9 * max(r["outcome"].best_value for r in runs)
+    best_any = max(r["outcome"].best_value for r in runs)
+    start_value = runs[0]["outcome"].start_value
+    # 90 % of the best (a distance, > 0); for a cost-like objective (<= 0, e.g. the CPG-only
+    # ones) 90 % of the way from the start gait to the best instead.
+    target = 0.9 * best_any if best_any > 0 else start_value + 0.9 * (best_any - start_value)
     iter_s = {m: [line["seconds"] for r in runs if r["method"] == m for line in r["history"][1:]] for m in a.methods}
     steps_per_iter = {r["method"]: r["history"][0]["sim_steps"] for r in runs}
     per_step = {m: statistics.median(v) / steps_per_iter[m] for m, v in iter_s.items() if v}
