@@ -174,3 +174,11 @@ def test_cli_progress_bar_shows_best_and_steps_per_second(tmp_path, capsys):
     assert main(["optimize", str(path), "--out", str(tmp_path / "run")]) == 0
     err = capsys.readouterr().err
     assert "best " in err and "steps/s" in err and "2/2" in err
+
+
+def test_distributed_without_a_cluster_is_a_clear_error(tmp_path, capsys):
+    path = write_job(tmp_path)
+    path.write_text("distributed = true\n" + path.read_text())
+    assert main(["optimize", str(path), "--out", str(tmp_path / "run"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and "'distributed'" in err and "jax.distributed.initialize failed" in err
