@@ -15,5 +15,10 @@ class ExportError(InputError):
     format cannot hold, or a network too big for the board's RAM or time budget."""
 
 
+class ModelError(InputError):
+    """A robot model (MJCF) cannot be used as asked: a missing actuator, a CPG step that
+    is not a whole number of physics steps, a feature MJX cannot run."""
+
+
 class JobError(InputError):
     """An optimisation job file (or its checkpointed run) is malformed or inconsistent."""

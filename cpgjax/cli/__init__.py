@@ -17,6 +17,8 @@ COMMAND_MODULES = (
     "plot",
     "export",
     "firmware-check",
+    "evaluate",
+    "grad",
     "optimize",
 )
 

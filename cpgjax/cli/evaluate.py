@@ -1,0 +1,91 @@
+"""cpgjax evaluate: run a gait or params file on a robot in MJX physics and print metrics."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from cpgjax.cli.common import add_source, finite_float, positive_float
+
+
+def add_robot_args(p, seconds_help: str) -> None:
+    """Arguments evaluate and grad share, so both see exactly the same objective."""
+    from cpgjax import objectives, robots, sim
+
+    p.add_argument("--robot", default="hexapod3", help=f"registry robot (default hexapod3; {', '.join(robots.ROBOTS)})")
+    p.add_argument("--seconds", type=positive_float, required=True, help=seconds_help)
+    p.add_argument("--objective", default="forward", choices=tuple(objectives.OBJECTIVES),
+                   help="the objective reported as 'objective' (higher is better; default forward)")
+    p.add_argument("--starts", type=int, default=sim.DEFAULT_STARTS,
+                   help=f"starts averaged over, each a random phase of the cycle (default {sim.DEFAULT_STARTS})")
+    p.add_argument("--seed", type=int, default=0, help="fixes the starts (default 0)")
+    p.add_argument("--warmup", type=finite_float, default=sim.DEFAULT_WARMUP,
+                   help=f"CPG-only seconds before the physics starts (default {sim.DEFAULT_WARMUP:g})")
+    p.add_argument("--json", action="store_true", help="print one JSON line (the default)")
+
+
+def _push(text: str):
+    from cpgjax.errors import InputError
+    from cpgjax.sim import Push
+
+    try:
+        t, dur, fx, fy, fz = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--push must look like T,DURATION,FX,FY,FZ (s, s, N), got '{text}'") from None
+    return Push(t, dur, (fx, fy, fz))
+
+
+def add_parser(sub):
+    p = sub.add_parser("evaluate", help="run a gait or params file on a robot in MJX physics; print metrics")
+    add_source(p)
+    add_robot_args(p, "physics duration, s (after the warm-up)")
+    p.add_argument("--push", action="append", default=[], metavar="T,DUR,FX,FY,FZ",
+                   help="push the torso with a world-frame force (N) from T for DUR seconds (repeatable)")
+    p.add_argument("--perturb", action="append", default=[], metavar="T=JSON",
+                   help="add CPG state deltas at T seconds of the physics run, e.g. 1='{\"phi\": [1,0,0]}' (repeatable)")
+    p.add_argument("--save", metavar="RUN.npz", help="save the first start's run (joints, phases, contacts, torso path) for `cpgjax plot`")
+    p.add_argument("--video", metavar="FILE", help="render the first start to .mp4 or .gif")
+    return p
+
+
+def load_robot_source(args):
+    from cpgjax import params, robots
+
+    robot = robots.get_robot(args.robot)
+    config = robot.gait(args.gait) if args.gait is not None else params.load(args.params)
+    robot.check_config(config)
+    return robot, config
+
+
+def run(args) -> int:
+    from cpgjax import render
+
+    render.configure_gl()  # before anything imports MuJoCo
+    from cpgjax import network, sim
+    from cpgjax.cli.common import check_output_path
+    from cpgjax.cli.simulate import _perturb
+
+    check_output_path(args.save, (".npz",), "--save")
+    check_output_path(args.video, render.SUFFIXES, "--video")
+    robot, config = load_robot_source(args)
+    want = bool(args.save or args.video)
+    result = sim.evaluate(
+        robot, config, args.seconds, seed=args.seed, objective=args.objective, n_starts=args.starts,
+        warmup=args.warmup, pushes=[_push(t) for t in args.push],
+        perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb], return_outputs=want,
+    )
+    if want:
+        outputs = result.pop("outputs")
+        plant = sim.load_plant(robot, float(config.T))
+        if args.save:
+            from cpgjax import runs
+
+            runs.save(sim.to_run(plant, config, outputs), args.save)
+        if args.video:
+            fps = 25.0
+            every = max(1, int(round(1 / (fps * plant.T))))
+            frames = render.render_frames(plant.mj_model, outputs.qpos[0][::every], 320, 240, track_body=plant.torso)
+            render.write_video(frames, args.video, 1 / (every * plant.T))
+    result = {"robot": robot.name, "source": config.name or args.params, **result}
+    sys.stdout.write(json.dumps(result) + "\n")
+    return 0
