@@ -18,3 +18,7 @@ class ExportError(InputError):
 class ModelError(InputError):
     """A robot model (MJCF) cannot be used as asked: a missing actuator, a CPG step that
     is not a whole number of physics steps, a feature MJX cannot run."""
+
+
+class JobError(InputError):
+    """An optimisation job file (or its checkpointed run) is malformed or inconsistent."""

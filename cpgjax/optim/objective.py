@@ -1,0 +1,178 @@
+"""Objectives a job can name, keyed by ``robot``: a small adapter in front of the simulator.
+
+An :class:`Objective` is what the harness needs: a pure, differentiable
+``fn(CPGParams) -> scalar`` (higher is better) and what one evaluation costs in
+simulator steps, so that methods are compared on the same budget.
+
+Robots:
+
+* ``hexapod3`` (and any robot ``cpgjax.robots`` knows): the MJX rollout from
+  ``cpgjax.sim``; a step is one physics step.
+* ``cpg``: the CPG network alone (no physics), for tests and for trying the
+  harness in seconds; a step is one CPG step. Objectives ``track`` (follow the
+  joint angles of a target gait) and ``quadratic`` (squared distance to the target
+  gait's parameters: smooth, maximum 0 at the target).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from cpgjax import gaits, network
+from cpgjax.errors import InputError, JobError
+from cpgjax.params import CPGConfig, CPGParams
+
+
+class Objective(NamedTuple):
+    """Attributes:
+    fn: CPGParams -> scalar, pure, jit/vmap/grad-able; higher is better.
+    steps_per_eval: simulator steps of one evaluation (forward pass only).
+    description: one line for logs and plot titles.
+    evaluate: optional host-side ``CPGConfig -> dict`` for the report: ``value`` (what
+      ``fn`` gives for the config's params; a simulator also uses the config's initial
+      state), any metrics, and ``xy`` ((n, 2) body path in metres) when the simulator
+      has one. Default: ``fn`` jitted, no path.
+    unit: unit of the objective value, for plot labels.
+    warmup: seconds the CPG runs alone before each evaluation (so that phases lock);
+      the exported gait starts on the phase pattern it has locked into by then.
+    """
+
+    fn: Callable[[CPGParams], jax.Array]
+    steps_per_eval: int
+    description: str
+    evaluate: Callable[[CPGConfig], dict] | None = None
+    unit: str = ""
+    warmup: float = 0.0
+
+    def report(self, config: CPGConfig) -> dict:
+        if self.evaluate is not None:
+            return self.evaluate(config)
+        p = CPGParams(*(jnp.asarray(a, jnp.float32) for a in config.params))
+        return {"value": float(jax.jit(self.fn)(p))}
+
+
+# --------------------------------------------------------------------------- CPG-only problems
+
+CPG_OBJECTIVES = ("track", "quadratic")
+_CPG_OPTIONS = {"target_gait": str, "target_omega": float}
+
+
+def _cpg_options(options: Mapping[str, Any], source: str) -> tuple[str, float]:
+    for key, value in options.items():
+        if key not in _CPG_OPTIONS:
+            raise JobError(f"{source}: unknown key 'options.{key}' for robot 'cpg' (choose from {', '.join(_CPG_OPTIONS)})")
+    gait = options.get("target_gait", "forward")
+    omega = options.get("target_omega", 1.5 * gaits.DEFAULT_OMEGA)
+    if not isinstance(gait, str) or gait not in gaits.GAITS:
+        raise JobError(f"{source}: key 'options.target_gait' must be one of {', '.join(gaits.GAITS)}, got {gait!r}")
+    if isinstance(omega, bool) or not isinstance(omega, (int, float)) or not math.isfinite(omega):
+        raise JobError(f"{source}: key 'options.target_omega' must be a number (rad/s), got {omega!r}")
+    return gait, float(omega)
+
+
+def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, source: str = "job") -> Objective:
+    """A CPG-only objective over ``horizon`` seconds from ``start``'s initial state."""
+    gait, omega = _cpg_options(options, source)
+    target = gaits.hexapod_gait(gait, omega=omega, T=start.T)
+    n_steps = max(int(round(horizon / start.T)), 1)
+    if objective == "track":
+        init = jax.tree.map(jnp.asarray, start.init)
+        ref = network.rollout(target.params, init, start.T, n_steps).theta
+
+        def fn(p: CPGParams):
+            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta
+            return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
+
+        return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s", unit="rad²")
+    if objective == "quadratic":
+        ref_p = target.params
+
+        def fn(p: CPGParams):
+            return -sum(jnp.sum((jnp.asarray(a) - jnp.asarray(b, jnp.result_type(a))) ** 2) for a, b in zip(p, ref_p))
+
+        return Objective(fn, 1, f"squared distance to the '{gait}' gait's parameters at {omega:g} rad/s")
+    raise JobError(f"{source}: key 'objective' = '{objective}' is not one of robot 'cpg''s ({', '.join(CPG_OBJECTIVES)})")
+
+
+# --------------------------------------------------------------------------- MJX robots
+
+# Options a job's [options] table may pass to cpgjax.sim.make_objective.
+SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool}
+
+
+def _sim_options(options: Mapping[str, Any], source: str) -> dict:
+    out = {}
+    for key, value in options.items():
+        want = SIM_OPTIONS.get(key)
+        if want is None:
+            raise JobError(f"{source}: unknown key 'options.{key}' for the simulator (choose from {', '.join(SIM_OPTIONS)})")
+        if want is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, want) or (want is int and isinstance(value, bool)):
+            raise JobError(f"{source}: key 'options.{key}' must be {want.__name__}, got {value!r}")
+        out[key] = value
+    return out
+
+
+def _blame(err: InputError) -> str:
+    """The job key a simulator error is about (its messages name the argument)."""
+    msg = str(err)
+    if type(err).__name__ == "ModelError":  # the robot's model file is missing or unusable
+        return "robot"
+    for option in SIM_OPTIONS:
+        if option in msg:
+            return f"options.{option}"
+    if "objective" in msg:
+        return "objective"
+    if "seconds" in msg or "CPG step" in msg:
+        return "horizon"
+    return "options"
+
+
+def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any], seed: int, source: str) -> Objective:
+    """The simulator's objective for a robot of the registry (``cpgjax.robots``, ``cpgjax.sim``)."""
+    try:
+        from cpgjax import robots
+    except ImportError:
+        raise JobError(f"{source}: key 'robot' = '{robot_name}': this build has no robot registry (cpgjax.robots) yet") from None
+    try:
+        robot = robots.get_robot(robot_name)
+    except InputError as err:
+        raise JobError(f"{source}: key 'robot': {err}") from None
+    try:
+        from cpgjax import sim
+    except ImportError as err:
+        raise JobError(f"{source}: key 'robot' = '{robot_name}' needs the MJX simulator, which cannot be imported ({err})") from None
+    kwargs = _sim_options(options, source)
+    try:
+        robot.check_config(start)
+    except InputError as err:
+        raise JobError(f"{source}: key 'start': {err}") from None
+    try:
+        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T), **kwargs)
+    except InputError as err:
+        raise JobError(f"{source}: key '{_blame(err)}': {err}") from None
+    n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
+    warmup = kwargs.get("warmup", sim.DEFAULT_WARMUP)
+
+    def evaluate(config: CPGConfig) -> dict:
+        # The same protocol as fn (same starts, warm-up, seed), plus the torso's path.
+        res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective,
+                           n_starts=n_starts, warmup=warmup, return_outputs=True)
+        pos = res.pop("outputs").pos
+        return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
+
+    return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts",
+                     evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup))
+
+
+def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
+    """The objective a job names. Raises JobError naming the key that is wrong."""
+    if robot == "cpg":
+        return cpg_objective(objective, horizon, start, options, source)
+    return mjx_objective(robot, objective, horizon, start, options, seed, source)
