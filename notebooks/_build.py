@@ -19,6 +19,8 @@ def write(name: str, cells: list[tuple[str, str]]) -> None:
     nb = new_notebook()
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.cells = [new_markdown_cell(src) if kind == "md" else new_code_cell(src) for kind, src in cells]
+    for k, cell in enumerate(nb.cells):  # stable ids, so a rebuild changes only the cells edited
+        cell.id = f"{Path(name).stem[:2]}-{k:02d}"
     nbformat.write(nb, HERE / name)
 
 
@@ -342,9 +344,133 @@ fig.tight_layout()"""),
 ]
 
 
+OPTIMISATION = [
+    ("md", """# Optimisation jobs: objective curves, gradient search against CMA-ES and random search
+
+`cpgjax optimize JOB.toml` runs a job file (`optimize/*.toml`): a robot and an objective, the
+start gait, which parameters vary within which bounds, a method (`gradient`, `cmaes` or
+`random`) and a budget in simulator steps that every method gets in full. Here the jobs run
+from Python (`cpgjax.jobs.run_job`, what the command calls), with each method on the same
+budget.
+
+1. A CPG-only job (`optimize/cpg-track.toml`, no physics: seconds per method): tune frequency
+   and phase lags so that the joints follow the forward gait at 1.5 Hz.
+2. The hexapod job (`optimize/hexapod-forward.toml`) in MJX, shrunk to a smoke-test size so
+   that it runs in CI in seconds; set `CPGJAX_NOTEBOOK_FULL=1` to run the shipped budget with
+   all three methods instead (about 4 minutes per gradient run on a 2-core CPU).
+3. The comparison on the shipped hexapod job as `benchmarks/optim_compare.py` recorded it."""),
+    ("code", SETUP),
+    ("code", """import json
+
+import numpy as np
+import matplotlib.pyplot as plt
+from IPython.display import Image, Markdown, display
+
+from cpgjax import jobs
+from cpgjax.optim import report
+
+REPO = Path(cpgjax.__file__).resolve().parents[1]
+METHODS = ("gradient", "cmaes", "random")
+FULL = os.environ.get("CPGJAX_NOTEBOOK_FULL") == "1"
+
+
+def read_log(folder):
+    return [json.loads(line) for line in (Path(folder) / "log.jsonl").read_text().splitlines()]"""),
+    ("md", """## 1. A CPG-only job: the three methods on one budget
+The objective is minus the mean squared difference (rad²) between the joint angles and the
+target gait's over 2 s, so 0 is perfect. The methods agree on the frequency, not on the phase
+lag: over 2 s the lag barely changes the joint angles, because the seed's weak couplings lock
+phases over tens of seconds (`docs/sim.md`)."""),
+    ("code", """track = jobs.load(REPO / "optimize" / "cpg-track.toml")
+print(f"{track.name}: {track.objective}, population {track.population}, budget {track.budget_sim_steps:,} steps, "
+      f"varies {[v.param for v in track.vary]}")
+runs = {m: jobs.run_job(track, OUT / "track" / m, method=m, force=True) for m in METHODS}
+%matplotlib inline
+for m, o in runs.items():
+    print(f"{m:9s} best {o.best_value:10.2e} rad²  (start {o.start_value:.2e})  {o.iterations} iterations, {o.sim_steps:,} steps  "
+          f"{o.summary['variables']}")
+assert len({o.sim_steps for o in runs.values()}) == 1  # the same budget for every method
+assert all(o.best_value > o.start_value for o in runs.values())
+assert runs["gradient"].best_value > runs["random"].best_value  # the gradient gets closer than random sampling"""),
+    ("code", """FLOOR = 1e-16
+fig, ax = plt.subplots(figsize=(8, 4))
+for k, (m, o) in enumerate(runs.items()):
+    log = read_log(o.out)
+    steps = np.array([line["sim_steps"] for line in log])
+    # An exact match (error 0) is drawn at the floor of the axis.
+    ax.semilogy(steps, np.maximum([-line["best"] for line in log], FLOOR), color=f"C{k}", label=f"{m}: best so far")
+    ax.semilogy(steps, np.maximum([-line["f_max"] for line in log], FLOOR), color=f"C{k}", alpha=0.3, lw=0.8)
+ax.set_xlabel("simulator steps (CPG steps, all members together)"); ax.set_ylabel("tracking error, −objective (rad²)")
+ax.set_ylim(FLOOR / 3, None)
+ax.set_title(f"{track.name}: same budget for each method (faint: each iteration's best)"); ax.grid(alpha=0.3, which="both"); ax.legend()
+fig.tight_layout()"""),
+    ("md", """## 2. The hexapod in MJX
+The shipped job (2 s horizon, 4 starts, 30 s warm-up, population 8, 10⁶ physics steps)
+shrunk to the settings of the optimiser's end-to-end test (`tests/test_optim_mjx.py`:
+population 2, one start, a 0.1 s horizon, a 0.5 s warm-up), so that the MJX program that test
+compiled loads from JAX's cache. A 0.1 s horizon scores a lurch, not a gait: this shows the
+mechanics of a job (the files it writes, its figures), not what the search finds; section 3
+does."""),
+    ("code", """text = (REPO / "optimize" / "hexapod-forward.toml").read_text()
+if FULL:
+    hex_methods, n_iter = METHODS, None  # the shipped budget
+else:
+    hex_methods, n_iter = ("cmaes", "random"), 15  # the same tiny budget for each
+    for old, new in [("horizon = 2.0", "horizon = 0.1"), ("population = 8", "population = 2"), ("n_starts = 4", "n_starts = 1"),
+                     ("warmup = 30.0", "warmup = 0.5"), ('method = "gradient"', 'method = "cmaes"'), ("sim_steps = 1_000_000", "iterations = 2")]:
+        assert old in text, old
+        text = text.replace(old, new)
+path = OUT / "hexapod.toml"
+path.write_text(text)
+hexjob = jobs.load(path)
+hex_runs = {m: jobs.run_job(hexjob, OUT / "hexapod" / m, method=m, iterations=n_iter, force=True) for m in hex_methods}
+%matplotlib inline
+for m, o in hex_runs.items():
+    print(f"{m:9s} best {100 * o.best_value:6.2f} cm in {hexjob.horizon:g} s (start gait {100 * o.start_value:.2f} cm), "
+          f"{o.iterations} iterations, {o.sim_steps:,} physics steps")
+    assert o.best_value >= o.start_value - 1e-6 or o.iterations == 0
+print("files:", sorted(p.name for p in hex_runs["cmaes"].out.iterdir()))
+report.plot_objective(OUT / "hexapod_objective.png", {m: read_log(o.out) for m, o in hex_runs.items()},
+                      title=f"{hexjob.name}: {hexjob.horizon:g} s, population {hexjob.population}", unit="m")
+%matplotlib inline
+display(Image(filename=str(OUT / "hexapod_objective.png"), width=600))
+display(Image(filename=str(hex_runs["cmaes"].out / "trajectory.png"), width=420))"""),
+    ("md", """## 3. Gradient search, CMA-ES and random search on the shipped job (recorded)
+`python benchmarks/optim_compare.py optimize/hexapod-forward.toml --seeds 0 1 2` runs the
+shipped job with each method and seed and records, per run, the best objective (forward
+metres in 2 s, mean of 4 starts), the same gait re-evaluated on 16 held-out starts, and the
+simulator steps until the best-so-far first reached 90 % of the best any method found.
+Steps are forward steps for every method; a gradient step also costs its backward pass
+(the recorded cost factor)."""),
+    ("code", """records = json.loads((REPO / "benchmarks" / "results.json").read_text())
+rec = [r for r in records if r.get("benchmark") == "optim_compare" and r.get("job") == "hexapod-forward" and "variant" not in r]
+if not rec:
+    print("no recorded optim_compare runs in benchmarks/results.json")
+else:
+    latest = max(r["date"] for r in rec)
+    rec = [r for r in rec if r["date"] == latest]
+    summary = next((r for r in records if r.get("benchmark") == "optim_compare_summary" and r.get("date") == latest), {})
+    rows = ["| method | seed | best (cm) | held-out (cm) | start (cm) | steps to 90 % target |", "|---|---|---|---|---|---|"]
+    for r in rec:
+        reach = "not reached" if r["steps_to_target"] is None else f"{r['steps_to_target']:,}"
+        rows.append(f"| {r['method']} | {r['seed']} | {100 * r['best']:.2f} | {100 * r['holdout_best']:.2f} | {100 * r['start_value']:.2f} | {reach} |")
+    display(Markdown(f"Recorded {latest} on {rec[0].get('backend', '?')}:\\n\\n" + "\\n".join(rows)))
+    if summary:
+        print(f"gradient wall time per forward step / CMA-ES's: {summary['gradient_cost_factor_wall_per_forward_step_vs_cmaes']:.1f}")
+    fig, ax = plt.subplots(figsize=(6, 3))
+    for k, m in enumerate(METHODS):
+        mine = [r for r in rec if r["method"] == m]
+        ax.scatter([k] * len(mine), [100 * r["holdout_best"] for r in mine], color=f"C{k}", label=m, zorder=3)
+    ax.axhline(100 * np.mean([r["holdout_start"] for r in rec]), color="k", ls="--", label="start gait")
+    ax.set_xticks(range(len(METHODS)), METHODS); ax.set_ylabel("forward in 2 s, held-out starts (cm)")
+    ax.set_title("best gait per run"); ax.grid(alpha=0.3); ax.legend(fontsize=8); fig.tight_layout()"""),
+]
+
+
 def main() -> int:
     write("01_cpg_basics.ipynb", CPG_BASICS)
     write("02_hexapod_mjx.ipynb", HEXAPOD_MJX)
+    write("03_optimisation.ipynb", OPTIMISATION)
     write("04_export.ipynb", EXPORT)
     return 0
 
