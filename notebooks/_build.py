@@ -269,24 +269,33 @@ cpgjax export forward.json cw.json --out hexapod
 cpgjax firmware-check hexapod --json
 ```
 
+Besides two of the seed's gaits, the export holds an optimised one: the result of the
+CPG-only job `optimize/cpg-track.toml` (the forward gait retuned to 1.5 Hz by gradient
+search, a few seconds; see notebook 03), as `best.json` of `cpgjax optimize` would give it.
 Number formats, budgets and measured figures: `docs/firmware.md`."""),
     ("code", SETUP),
     ("code", """import numpy as np
 import matplotlib.pyplot as plt
 from IPython.display import Markdown, display
 
-from cpgjax import gaits
+from cpgjax import gaits, jobs
 from cpgjax.export import export
 from cpgjax.export.check import firmware_check
 
-configs = [gaits.hexapod_gait("forward"), gaits.hexapod_gait("cw")]
-exported = export(configs, OUT / "hexapod")
+REPO = Path(cpgjax.__file__).resolve().parents[1]
+tuned = jobs.run_job(jobs.load(REPO / "optimize" / "cpg-track.toml"), OUT / "cpg-track", force=True)
+%matplotlib inline
+print(f"tuned: omega {tuned.best.params.omega[0]:.3f} rad/s (seed: {gaits.hexapod_gait('forward').params.omega[0]:.3f}), "
+      f"objective {tuned.best_value:.1e} rad² from {tuned.start_value:.1e}")
+configs = [gaits.hexapod_gait("forward"), gaits.hexapod_gait("cw"), tuned.best]
+# C names for the gaits: a job's best.json is named after the job ('cpg-track'), not a C identifier.
+exported = export(configs, OUT / "hexapod", names=["forward", "cw", "tuned"])
 print(exported.summary())
 header = (OUT / "hexapod" / "cpg_gaits.h").read_text().splitlines()
 print("\\n".join(line for line in header[:60] if line.strip())[:2500])"""),
     ("md", """## The firmware check
-Each gait for 1,000 steps (10 s) from its initial state, then a run that switches from
-forward to cw after 300 steps: on the host, on the ATmega328P in simavr, and in JAX (float64).
+Each gait for 1,000 steps (10 s) from its initial state, then a run that switches
+forward -> cw -> tuned every 300 steps: on the host, on the ATmega328P in simavr, and in JAX (float64).
 The sketch itself (with the Arduino core and the servo driver) is built and run in simavr for
 3 s too."""),
     ("code", """check = firmware_check(OUT / "hexapod", traces=True)
@@ -302,7 +311,7 @@ the float32 C update on the host (gcc, glibc's libm) and on the AVR (avr-gcc, av
 float32 rounding, far below a servo's resolution (about 1e-2 rad)."""),
     ("code", """T = configs[0].T
 labels = [f"{r['kind']}: {' -> '.join(r['gaits'])}" for r in check["runs"]]
-fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.2), sharey=True)
+fig, axes = plt.subplots(1, len(labels), figsize=(3.6 * len(labels), 3.2), sharey=True)
 for ax, label, ref, host, avr in zip(axes, labels, tr["reference"], tr["host"], tr["avr"]):
     t = np.arange(1, len(ref)) * T  # row 0 is the state cpg_init sets, equal in both
     ax.semilogy(t, np.abs(host - ref).max(axis=1)[1:], lw=0.7, label="host (gcc)")
@@ -321,10 +330,10 @@ ax.set_ylim(0, 1.1 * check["budget_cycles"]); ax.set_xlabel("time (s)"); ax.set_
 ax.set_title(f"max {check['avr_cycles_per_step']:,} cycles = {check['avr_ms_per_step']:.2f} ms at 16 MHz"); ax.legend(fontsize=8)
 ax.grid(alpha=0.3); fig.tight_layout()"""),
     ("md", """## Float against fixed point
-The same two gaits exported with `--fixed-point` (integer phases, a Q15 sine table):
+The same three gaits exported with `--fixed-point` (integer phases, a Q15 sine table):
 larger error, bit-identical on host and AVR, and far fewer cycles. The table gives flash and
 static RAM of the check firmware (the CPG and a small main) and of the whole sketch."""),
-    ("code", """fixed = firmware_check(export(configs, OUT / "hexapod_fixed", fixed_point=True).out)
+    ("code", """fixed = firmware_check(export(configs, OUT / "hexapod_fixed", names=["forward", "cw", "tuned"], fixed_point=True).out)
 rows = [("max error vs JAX, host (rad)", "host_max_err_rad", "{:.1e}"), ("max error vs JAX, AVR (rad)", "avr_max_err_rad", "{:.1e}"),
         ("host vs AVR (rad)", "host_avr_max_diff_rad", "{:.1e}"), ("cycles per step (max)", "avr_cycles_per_step", "{:,}"),
         ("flash, check firmware (B)", "flash_bytes", "{:,}"), ("static RAM, check firmware (B)", "ram_bytes", "{:,}"),
