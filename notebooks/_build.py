@@ -15,13 +15,17 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 HERE = Path(__file__).resolve().parent
 
 
-def write(name: str, cells: list[tuple[str, str]]) -> None:
+def build(name: str, cells: list[tuple[str, str]]) -> nbformat.NotebookNode:
     nb = new_notebook()
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.cells = [new_markdown_cell(src) if kind == "md" else new_code_cell(src) for kind, src in cells]
     for k, cell in enumerate(nb.cells):  # stable ids, so a rebuild changes only the cells edited
         cell.id = f"{Path(name).stem[:2]}-{k:02d}"
-    nbformat.write(nb, HERE / name)
+    return nb
+
+
+def write(name: str, cells: list[tuple[str, str]]) -> None:
+    nbformat.write(build(name, cells), HERE / name)
 
 
 # First code cell of every notebook. The test suite sets CPGJAX_REPO to the checkout whose
@@ -476,11 +480,17 @@ else:
 ]
 
 
+NOTEBOOKS = {
+    "01_cpg_basics.ipynb": CPG_BASICS,
+    "02_hexapod_mjx.ipynb": HEXAPOD_MJX,
+    "03_optimisation.ipynb": OPTIMISATION,
+    "04_export.ipynb": EXPORT,
+}
+
+
 def main() -> int:
-    write("01_cpg_basics.ipynb", CPG_BASICS)
-    write("02_hexapod_mjx.ipynb", HEXAPOD_MJX)
-    write("03_optimisation.ipynb", OPTIMISATION)
-    write("04_export.ipynb", EXPORT)
+    for name, cells in NOTEBOOKS.items():
+        write(name, cells)
     return 0
 
 
