@@ -370,7 +370,8 @@ budget.
    and phase lags so that the joints follow the forward gait at 1.5 Hz.
 2. The hexapod job (`optimize/hexapod-forward.toml`) in MJX, shrunk to a smoke-test size so
    that it runs in CI in seconds; set `CPGJAX_NOTEBOOK_FULL=1` to run the shipped budget with
-   all three methods instead (about 4 minutes per gradient run on a 2-core CPU).
+   all three methods instead (recorded on a 2-core CPU: about 3 minutes for the gradient
+   search, half a minute each for CMA-ES and random search).
 3. The comparison on the shipped hexapod job as `benchmarks/optim_compare.py` recorded it."""),
     ("code", SETUP),
     ("code", """import json
