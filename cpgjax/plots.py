@@ -26,19 +26,18 @@ def write_joint_csv(path: str | Path, joints: Sequence[str], traj: Trajectory) -
     atomic_write_text(Path(path), joint_csv(joints, traj))
 
 
-def _figure():
-    import matplotlib
+def subplots(*args, figsize, **kwargs):
+    """A figure and its axes without pyplot: no global backend switch, so a notebook's
+    inline figures keep working after the library draws one."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
 
 
 def save_figure(fig, path: str | Path) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    _figure().close(fig)
     atomic_write_bytes(Path(path), buf.getvalue())
 
 
@@ -49,8 +48,7 @@ def plot_cpg(path: str | Path, config: CPGConfig, traj: Trajectory, events: Sequ
       focus: index of the oscillator whose phase, amplitude and offset are shown
         (the seed shows the middle joint).
     """
-    plt = _figure()
-    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(10, 7), sharex=True, height_ratios=[2, 1, 1])
+    fig, (ax1, ax2, ax3) = subplots(3, 1, figsize=(10, 7), sharex=True, height_ratios=[2, 1, 1])
     for i, name in enumerate(config.joints):
         ax1.plot(traj.t, np.degrees(traj.theta[:, i]), label=name)
     ax1.set_ylabel("joint angle θ (deg)")
@@ -79,10 +77,9 @@ def plot_run(path: str | Path, run) -> None:
 
     Phase differences are relative to the first joint and wrapped to (-pi, pi], in rad.
     """
-    plt = _figure()
     panels = ["joints", "phase"] + (["gait"] if run.contact is not None else []) + (["path"] if run.torso_xy is not None else [])
     heights = {"joints": 2, "phase": 1.2, "gait": 0.25 * max(len(run.feet), 2), "path": 2.5}
-    fig, axes = plt.subplots(len(panels), 1, figsize=(10, sum(heights[p] for p in panels) * 1.4 + 0.6),
+    fig, axes = subplots(len(panels), 1, figsize=(10, sum(heights[p] for p in panels) * 1.4 + 0.6),
                              height_ratios=[heights[p] for p in panels])
     axes = dict(zip(panels, np.atleast_1d(axes)))
     ax = axes["joints"]

@@ -242,7 +242,6 @@ followed by `cpgjax plot f.npz --out f.png` draws it (joint traces, phase differ
 gait diagram and the torso path):"""),
     ("code", """run = sim.to_run(plant, robot.gait("forward"), outs["forward"])
 plots.plot_run(OUT / "forward.png", run)
-%matplotlib inline
 display(Image(filename=str(OUT / "forward.png"), width=700))"""),
     ("md", """## A rendered video
 MuJoCo's offscreen renderer (OSMesa here), the camera following the torso, as
@@ -288,7 +287,6 @@ from cpgjax.export.check import firmware_check
 
 REPO = Path(cpgjax.__file__).resolve().parents[1]
 tuned = jobs.run_job(jobs.load(REPO / "optimize" / "cpg-track.toml"), OUT / "cpg-track", force=True)
-%matplotlib inline
 print(f"tuned: omega {tuned.best.params.omega[0]:.3f} rad/s (seed: {gaits.hexapod_gait('forward').params.omega[0]:.3f}), "
       f"objective {tuned.best_value:.1e} rad² from {tuned.start_value:.1e}")
 configs = [gaits.hexapod_gait("forward"), gaits.hexapod_gait("cw"), tuned.best]
@@ -399,7 +397,6 @@ phases over tens of seconds (`docs/sim.md`)."""),
 print(f"{track.name}: {track.objective}, population {track.population}, budget {track.budget_sim_steps:,} steps, "
       f"varies {[v.param for v in track.vary]}")
 runs = {m: jobs.run_job(track, OUT / "track" / m, method=m, force=True) for m in METHODS}
-%matplotlib inline
 for m, o in runs.items():
     print(f"{m:9s} best {o.best_value:10.2e} rad²  (start {o.start_value:.2e})  {o.iterations} iterations, {o.sim_steps:,} steps  "
           f"{o.summary['variables']}")
@@ -438,7 +435,6 @@ path = OUT / "hexapod.toml"
 path.write_text(text)
 hexjob = jobs.load(path)
 hex_runs = {m: jobs.run_job(hexjob, OUT / "hexapod" / m, method=m, iterations=n_iter, force=True) for m in hex_methods}
-%matplotlib inline
 for m, o in hex_runs.items():
     print(f"{m:9s} best {100 * o.best_value:6.2f} cm in {hexjob.horizon:g} s (start gait {100 * o.start_value:.2f} cm), "
           f"{o.iterations} iterations, {o.sim_steps:,} physics steps")
@@ -446,7 +442,6 @@ for m, o in hex_runs.items():
 print("files:", sorted(p.name for p in hex_runs["cmaes"].out.iterdir()))
 report.plot_objective(OUT / "hexapod_objective.png", {m: read_log(o.out) for m, o in hex_runs.items()},
                       title=f"{hexjob.name}: {hexjob.horizon:g} s, population {hexjob.population}", unit="m")
-%matplotlib inline
 display(Image(filename=str(OUT / "hexapod_objective.png"), width=600))
 display(Image(filename=str(hex_runs["cmaes"].out / "trajectory.png"), width=420))"""),
     ("md", """## 3. Gradient search, CMA-ES and random search on the shipped job (recorded)

@@ -331,13 +331,31 @@ def test_cli_export_and_check(tmp_path):
     assert r["avr_max_err_rad"] < 1e-4
 
 
+def test_cli_names_job_results_as_c_identifiers(tmp_path):
+    # A job's best.json is named after the job ('hexapod-forward'): hyphens become '_'.
+    best = tmp_path / "best.json"
+    params.save(gaits.hexapod_gait("forward").replace(name="hexapod-forward"), best)
+    cw = tmp_path / "cw.json"
+    params.save(gaits.hexapod_gait("cw"), cw)
+    proc = _cli("export", str(best), str(cw), "--out", str(tmp_path / "fw"))
+    assert proc.returncode == 0, proc.stderr
+    header = (tmp_path / "fw" / "cpg_gaits.h").read_text()
+    assert "CPG_GAIT_HEXAPOD_FORWARD" in header and "CPG_GAIT_CW" in header
+    proc = _cli("export", str(best), str(cw), "--out", str(tmp_path / "fw2"), "--names", "tuned", "turn")
+    assert proc.returncode == 0, proc.stderr
+    assert "CPG_GAIT_TUNED" in (tmp_path / "fw2" / "cpg_gaits.h").read_text()
+
+
 def test_cli_errors_are_one_line_and_write_nothing(tmp_path):
-    bad = tmp_path / "walk-fast.json"
+    bad = tmp_path / "2walk.json"
     cfg = gaits.hexapod_gait("forward").replace(name=None)
     params.save(cfg, bad)
     proc = _cli("export", str(bad), "--out", str(tmp_path / "fw"))
     assert proc.returncode == 2
-    assert proc.stderr.count("\n") == 1 and "walk-fast" in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "'2walk' is not a valid C identifier" in proc.stderr
+    assert not (tmp_path / "fw").exists()
+    proc = _cli("export", str(bad), "--out", str(tmp_path / "fw"), "--names", "a", "b")
+    assert proc.returncode == 2 and "--names gives 2 names for 1 params files" in proc.stderr
     assert not (tmp_path / "fw").exists()
     proc = _cli("firmware-check", str(tmp_path))
     assert proc.returncode == 2 and "cpgjax export" in proc.stderr

@@ -8,7 +8,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from cpgjax.plots import _figure, save_figure
+from cpgjax.plots import save_figure, subplots
 
 
 def plot_objective(path: str | Path, curves: Mapping[str, Sequence[dict]], title: str = "", unit: str = "") -> None:
@@ -18,8 +18,7 @@ def plot_objective(path: str | Path, curves: Mapping[str, Sequence[dict]], title
     Args:
       curves: label -> the run's log lines (``sim_steps``, ``best``, ``f_max``).
     """
-    plt = _figure()
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = subplots(figsize=(8, 4.5))
     for k, (label, lines) in enumerate(curves.items()):
         lines = [line for line in lines if np.isfinite(line.get("best", np.nan))]
         if not lines:
@@ -42,8 +41,7 @@ def plot_trajectory(path: str | Path, paths: Mapping[str, np.ndarray], title: st
     Args:
       paths: label -> (n, 2) xy positions (e.g. ``{"start gait": xy0, "best": xy}``).
     """
-    plt = _figure()
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = subplots(figsize=(6, 6))
     for k, (label, xy) in enumerate(paths.items()):
         xy = np.asarray(xy, float)
         ax.plot(xy[:, 0], xy[:, 1], color=f"C{k}", label=label)
