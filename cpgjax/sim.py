@@ -487,7 +487,10 @@ def make_objective(
       dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
 
     Returns:
-      ``f`` with attributes ``physics_steps`` (simulator steps per call), ``plant``.
+      ``f`` with attributes ``physics_steps`` (simulator steps per call), ``plant``,
+      ``shifts`` (the starts' phase shifts, from ``seed``) and ``with_shifts(params,
+      shifts)`` (the same objective with the shifts as an argument; ``f(params)`` is
+      ``f.with_shifts(params, f.shifts)``).
     """
     _check_objective(objective)
     plant = load_plant(robot, T)
@@ -502,14 +505,22 @@ def make_objective(
     shifts = phase_shifts(seed, n_starts, dtype)
     pick = objectives.OBJECTIVES[objective]
 
-    def f(params: CPGParams):
-        outs = run_starts(plant, _as_params(params, dtype), init, shifts, n_steps, n_warm,
+    def with_shifts(params: CPGParams, start_shifts):
+        outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
                           remat=remat, chunk=chunk, truncate=truncate)
         m = batch_metrics(plant, outs)
         return jnp.mean(pick(m))
 
+    def f(params: CPGParams):
+        return with_shifts(params, shifts)
+
     f.physics_steps = n_starts * n_steps * plant.substeps
     f.plant = plant
+    # The starts as a traced argument: a jitted caller that passes ``f.shifts`` to
+    # ``f.with_shifts`` compiles one program for every seed (``f`` itself bakes them in
+    # as constants, so each seed is a new program).
+    f.shifts = shifts
+    f.with_shifts = with_shifts
     return f
 
 

@@ -50,3 +50,35 @@ def test_hexapod_job_end_to_end_through_mjx(tmp_path):
     assert abs(summary["start_value"]) < 0.05  # metres in 0.1 s: a sanity bound on units
     for name in ("objective.png", "gait.png", "trajectory.png"):
         assert (out / name).stat().st_size > 0
+
+
+def test_seeds_share_one_compiled_program(tmp_path):
+    """The simulator's start phases (set by the seed) enter the search's step as an
+    argument: two seeds lower to the same program, so a new seed does not recompile."""
+    if importlib.util.find_spec("cpgjax.sim") is None:
+        pytest.skip("no simulator in this build")
+    import dataclasses
+
+    import jax.numpy as jnp
+
+    from cpgjax.optim import harness
+    from cpgjax.optim.space import encode
+
+    text = (ROOT / "optimize" / "hexapod-forward.toml").read_text()
+    for old, new in [("horizon = 2.0", "horizon = 0.02"), ("population = 8", "population = 2"),
+                     ("n_starts = 4", "n_starts = 2"), ("warmup = 30.0", "warmup = 0.0")]:
+        text = text.replace(old, new)
+    path = tmp_path / "tiny.toml"
+    path.write_text(text)
+    lowered, shifts = [], []
+    for seed in (0, 1):
+        job = dataclasses.replace(jobs.load(path), seed=seed, method="cmaes")
+        start, space, objective = jobs.build(job)
+        m = jobs.make_method(job, space, 2)
+        state = harness.init_state(m, space, encode(space, start.params), job.population, seed)
+        step = harness.build_step(m, space, objective, seed)
+        shifts.append(step.args[0])
+        lowered.append(step.jitted.lower(state, jnp.int32(0), step.args, step.key).as_text())
+    assert not jnp.array_equal(shifts[0], shifts[1])
+    strip = lambda t: t.replace("jit__step", "")  # noqa: E731
+    assert strip(lowered[0]) == strip(lowered[1])

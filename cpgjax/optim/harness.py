@@ -76,7 +76,7 @@ def device_mesh(devices=None) -> Mesh:
     return Mesh(np.array(devices), (AXIS,))
 
 
-def make_evaluator(space: Space, objective: Objective, mesh: Mesh | None = None) -> Evaluator:
+def make_evaluator(space: Space, objective: Objective, mesh: Mesh | None = None, args: tuple | None = None) -> Evaluator:
     """Batched objective over (P, dim) points, each device evaluating its block of members.
 
     The blocks are cut inside a ``shard_map`` from a replicated copy of the points, and
@@ -85,16 +85,25 @@ def make_evaluator(space: Space, objective: Objective, mesh: Mesh | None = None)
     matmuls and sums add in another order, and a sharded run would drift from the
     single-device one in the last bits. Only the members' evaluations are split, and
     those are independent of each other.
+
+    ``args``: values (traced, inside a jitted step) for ``objective.fn_args`` in place
+    of the ones ``objective.fn`` bakes in; None uses ``objective.fn``.
     """
 
-    def one(z):
+    def one(z, a):
+        if args is not None and objective.fn_args is not None:
+            return objective.fn_args(decode(space, z), *a)
         return objective.fn(decode(space, z))
 
-    def value_and_grad_block(z):
-        return jax.vmap(jax.value_and_grad(one))(z)
+    def value_block(z, a):
+        return jax.vmap(lambda zi: one(zi, a))(z)
+
+    def value_and_grad_block(z, a):
+        return jax.vmap(jax.value_and_grad(lambda zi: one(zi, a)))(z)
 
     if mesh is None:
-        return Evaluator(value=jax.vmap(one), value_and_grad=value_and_grad_block)
+        a0 = () if args is None else tuple(args)
+        return Evaluator(value=lambda z: value_block(z, a0), value_and_grad=lambda z: value_and_grad_block(z, a0))
 
     replicated = NamedSharding(mesh, PartitionSpec())
     n_dev = mesh.size
@@ -103,15 +112,16 @@ def make_evaluator(space: Space, objective: Objective, mesh: Mesh | None = None)
         z = jax.lax.with_sharding_constraint(z, replicated)
         block = z.shape[0] // n_dev
 
-        def local(zr):
+        def local(zr, a):
             mine = jax.lax.dynamic_slice_in_dim(zr, jax.lax.axis_index(AXIS) * block, block)
-            return fn(mine)
+            return fn(mine, a)
 
-        out = jax.shard_map(local, mesh=mesh, in_specs=PartitionSpec(), out_specs=PartitionSpec(AXIS), check_vma=False)(z)
+        a = () if args is None else tuple(args)
+        out = jax.shard_map(local, mesh=mesh, in_specs=(PartitionSpec(), PartitionSpec()), out_specs=PartitionSpec(AXIS), check_vma=False)(z, a)
         return jax.tree.map(lambda a: jax.lax.with_sharding_constraint(a, replicated), out)
 
     return Evaluator(
-        value=lambda z: blocked(jax.vmap(one), z),
+        value=lambda z: blocked(value_block, z),
         value_and_grad=lambda z: blocked(value_and_grad_block, z),
     )
 
@@ -155,12 +165,17 @@ def place(state: SearchState, shardings: SearchState) -> SearchState:
     return jax.tree.map(one, state, shardings)
 
 
-def make_step(method: Method, evaluator: Evaluator, seed: int, shardings: SearchState | None = None) -> Callable:
+def make_step(method: Method, evaluator: Evaluator | Callable[[tuple], Evaluator], seed: int,
+              shardings: SearchState | None = None, args: tuple | None = None) -> Callable:
+    """``step(state, i)``: one jitted iteration. With ``args``, ``evaluator`` is a
+    function of them (``args -> Evaluator``) and they enter the compiled program as
+    arguments, not constants: the simulator's start phases, which the seed sets."""
     _, _, k_iter = _keys(seed)
 
     @functools.partial(jax.jit, out_shardings=None if shardings is None else (shardings, None))
-    def step(state: SearchState, i):
-        mstate, ev = method.step(state.method, jax.random.fold_in(k_iter, i), evaluator)
+    def _step(state: SearchState, i, a, key):
+        ev_fn = evaluator if args is None else evaluator(a)
+        mstate, ev = method.step(state.method, jax.random.fold_in(key, i), ev_fn)
         k = jnp.argmax(ev.f)
         better = ev.f[k] > state.best_f
         best_z = jnp.where(better, ev.z[k], state.best_z)
@@ -170,7 +185,27 @@ def make_step(method: Method, evaluator: Evaluator, seed: int, shardings: Search
         stats = {"f_max": ev.f[k], "f_mean": f_mean, "n_bad": ev.n_bad}
         return SearchState(mstate, best_z, best_f), stats
 
+    a = () if args is None else tuple(args)
+
+    # The key is an argument too: as a constant it would make each seed a new program.
+    def step(state: SearchState, i):
+        return _step(state, i, a, k_iter)
+
+    step.jitted, step.args, step.key = _step, a, k_iter  # for inspection (tests lower the program)
     return step
+
+
+def build_step(method: Method, space: Space, objective: Objective, seed: int, mesh: Mesh | None = None,
+               shardings: SearchState | None = None) -> Callable:
+    """The search's jitted iteration for an objective: its ``args`` (if any) are passed
+    as arguments of the compiled program, so seeds that differ only there share it."""
+    if objective.fn_args is None:
+        return make_step(method, make_evaluator(space, objective, mesh), seed, shardings)
+    args = tuple(objective.args)
+    if mesh is not None:  # replicated on every device, like the method's own state
+        whole = NamedSharding(mesh, PartitionSpec())
+        args = tuple(place(a, jax.tree.map(lambda _: whole, a)) for a in args)
+    return make_step(method, lambda a: make_evaluator(space, objective, mesh, a), seed, shardings, args=args)
 
 
 def _host(x) -> np.ndarray:
@@ -297,7 +332,7 @@ def search(
     if mesh is not None:
         shardings = state_shardings(method, state, population, mesh)
         state = place(state, shardings)
-    step = make_step(method, make_evaluator(space, objective, mesh), seed, shardings)
+    step = build_step(method, space, objective, seed, mesh, shardings)
     for i in range(done, iterations):
         t0 = time.perf_counter()
         state, stats = step(state, jnp.int32(i))

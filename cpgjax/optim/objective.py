@@ -40,6 +40,9 @@ class Objective(NamedTuple):
     unit: unit of the objective value, for plot labels.
     warmup: seconds the CPG runs alone before each evaluation (so that phases lock);
       the exported gait starts on the phase pattern it has locked into by then.
+    fn_args, args: optional ``fn_args(params, *args) == fn(params)`` with ``args``
+      arrays (the simulator's start phases) that the harness passes to its jitted step
+      as arguments, so that a new seed does not compile a new program.
     """
 
     fn: Callable[[CPGParams], jax.Array]
@@ -48,6 +51,8 @@ class Objective(NamedTuple):
     evaluate: Callable[[CPGConfig], dict] | None = None
     unit: str = ""
     warmup: float = 0.0
+    fn_args: Callable[..., jax.Array] | None = None
+    args: tuple = ()
 
     def report(self, config: CPGConfig) -> dict:
         if self.evaluate is not None:
@@ -168,7 +173,8 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
         return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
 
     return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts",
-                     evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup))
+                     evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup),
+                     fn_args=fn.with_shifts, args=(fn.shifts,))
 
 
 def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
