@@ -74,11 +74,15 @@ def main(argv=None) -> int:
     base = jobs.load(a.job)
     if a.population or a.sim_steps:
         raw = dict(base.raw)
-        if a.population:
+        if a.population:  # every method's, including a table's own population
             raw["population"] = a.population
+            for table in METHODS:
+                if isinstance(raw.get(table), dict) and "population" in raw[table]:
+                    raw[table] = {k: v for k, v in raw[table].items() if k != "population"}
         if a.sim_steps:
             raw["budget"] = {"sim_steps": a.sim_steps}
         base = dataclasses.replace(base, population=raw.get("population", base.population), raw=raw,
+                                   gradient=raw.get("gradient", {}), cmaes=raw.get("cmaes", {}),
                                    budget_sim_steps=a.sim_steps or base.budget_sim_steps,
                                    budget_iterations=None if a.sim_steps else base.budget_iterations)
     runs = []
@@ -100,6 +104,7 @@ def main(argv=None) -> int:
     target = 0.9 * best_any if best_any > 0 else start_value + 0.9 * (best_any - start_value)
     iter_s = {m: [line["seconds"] for r in runs if r["method"] == m for line in r["history"][1:]] for m in a.methods}
     steps_per_iter = {r["method"]: r["history"][0]["sim_steps"] for r in runs}
+    # Wall time per counted step; with each method's own population the step counts differ.
     per_step = {m: statistics.median(v) / steps_per_iter[m] for m, v in iter_s.items() if v}
     factor = per_step["gradient"] / per_step["cmaes"] if "gradient" in per_step and "cmaes" in per_step else None
 
@@ -124,7 +129,7 @@ def main(argv=None) -> int:
             "job": base.name,
             "method": r["method"],
             "seed": r["seed"],
-            "population": base.population,
+            "population": o.summary.get("population", base.population),
             "backend": jax.default_backend(),
             "budget_sim_steps": o.sim_steps,
             "best": o.best_value,

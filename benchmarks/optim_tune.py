@@ -38,6 +38,11 @@ CONFIGS = [
     ("cmaes", 8, {"sigma": 0.5}, {}),
     ("cmaes", 8, {"sigma": 2.0}, {}),
     ("cmaes", 4, {"sigma": 1.0}, {}),
+    # second round, two more each, after the first round's results
+    ("gradient", 2, {"learning_rate": 0.3}, {}),
+    ("gradient", 4, {"learning_rate": 0.5}, {}),
+    ("cmaes", 16, {"sigma": 1.0}, {}),
+    ("cmaes", 8, {"sigma": 1.5}, {}),
 ]
 
 

@@ -68,13 +68,14 @@ _GRADIENT = {
     "clip_norm": float,
     "constrain": str,
     "options": dict,
+    "population": int,
 }
-_CMAES = {"sigma": float, "constrain": str}
+_CMAES = {"sigma": float, "constrain": str, "population": int}
 # How each method keeps bounds by default (measured on the hexapod, docs/optimize.md):
 # projected gradient steps reach optima on a bound the sigmoid only nears; CMA-ES
 # stalls on the clipped faces of the box and does well through the sigmoid.
 CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam"}
-_RANDOM: dict[str, type] = {}
+_RANDOM: dict[str, type] = {"population": int}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
 
 
@@ -234,6 +235,9 @@ def loads(text: str, source: str = "job", folder: str = ".") -> Job:
         raise JobError(f"{source}: key 'gradient.schedule' = '{grad['schedule']}' is not one of {', '.join(SCHEDULES)}")
     if "sigma" in job.cmaes:
         _positive(job.cmaes["sigma"], "cmaes.sigma", source)
+    for table in METHODS:
+        if "population" in raw.get(table, {}):
+            _positive(raw[table]["population"], f"{table}.population", source)
     for key in ("learning_rate",):
         if key in grad:
             _positive(grad[key], f"gradient.{key}", source)
@@ -282,6 +286,14 @@ def _entry_index(field: str, entry: str, joints: tuple[str, ...], key: str, sour
             raise JobError(f"{source}: key '{key}' entry '{entry}' must be 'TO<FROM' with joints from {', '.join(joints)}")
         return (where[i], where[j]), sign
     raise JobError(f"{source}: key '{key}' is not allowed: '{field}' is a scalar")
+
+
+def for_method(job: Job, method: str | None = None) -> Job:
+    """The job as ``method`` (default the job's own) runs it: that method's table may set
+    its own ``population`` (each method tuned separately, docs/optimize.md)."""
+    method = job.method if method is None else method
+    table = {"gradient": job.gradient, "cmaes": job.cmaes, "random": job.raw.get("random", {})}[method]
+    return dataclasses.replace(job, method=method, population=table.get("population", job.population))
 
 
 def constrain(job: Job) -> str:
@@ -393,7 +405,7 @@ def make_method(job: Job, space, iterations: int):
     from cpgjax.optim import cmaes, gradient, random_search
 
     if job.method == "gradient":
-        g = {k: v for k, v in job.gradient.items() if k != "constrain"}
+        g = {k: v for k, v in job.gradient.items() if k not in ("constrain", "population")}
         options = tuple(sorted(g.pop("options", {}).items()))
         try:
             return gradient.make(gradient.GradientConfig(**g, options=options, schedule_steps=iterations), space)
@@ -459,7 +471,7 @@ def run_job(
     if method is not None:
         if method not in METHODS:
             raise JobError(f"method '{method}' is not one of {', '.join(METHODS)}")
-        job = dataclasses.replace(job, method=method)
+    job = for_method(job, method)
     out = Path(job.output if out is None else out)
     start, space, objective = build(job)
     planned = budget_iterations(job, objective.steps_per_eval)

@@ -43,6 +43,19 @@ def test_each_method_keeps_bounds_its_own_way(tmp_path):
     assert jobs.make_space(job, jobs.start_config(job)).mode == "reparam"
 
 
+def test_a_method_table_may_set_its_own_population(tmp_path):
+    path = write_job(tmp_path, population=8, iterations=2)
+    path.write_text(path.read_text().replace("sigma = 1.0", "sigma = 1.0\npopulation = 4"))
+    job = jobs.load(path)
+    assert jobs.for_method(job, "cmaes").population == 4
+    assert jobs.for_method(job, "gradient").population == jobs.for_method(job, "random").population == 8
+    outcome = jobs.run_job(job, tmp_path / "run", method="cmaes", plots=False)
+    assert outcome.summary["population"] == 4 and outcome.sim_steps == 2 * 4 * 50
+    path.write_text(path.read_text().replace("population = 4", "population = 0"))
+    with pytest.raises(JobError, match="cmaes.population"):
+        jobs.load(path)
+
+
 def test_jobs_error_is_an_input_error():
     assert issubclass(JobError, InputError)
 

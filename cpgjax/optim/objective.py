@@ -174,7 +174,7 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
 
     return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts",
                      evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup),
-                     fn_args=fn.with_shifts, args=(fn.shifts,))
+                     fn_args=getattr(fn, "with_shifts", None), args=(fn.shifts,) if hasattr(fn, "with_shifts") else ())
 
 
 def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
