@@ -44,7 +44,7 @@ def test_every_method_improves_on_the_start_and_stays_in_bounds(name):
     v = np.asarray(sp.values(SPACE, r.best_z))
     assert np.all(v >= SPACE.lo) and np.all(v <= SPACE.hi)
     assert r.best_f > start_value
-    assert r.best_f == pytest.approx(QUAD.fn(sp.decode(SPACE, jnp.asarray(r.best_z))), rel=1e-5, abs=1e-7)
+    assert r.best_f == pytest.approx(float(QUAD.fn(sp.decode(SPACE, jnp.asarray(r.best_z)))), rel=1e-5, abs=1e-7)
     # the best so far never gets worse
     bests = [line["best"] for line in r.history]
     assert bests == sorted(bests)
