@@ -20,7 +20,7 @@ from typing import Any, Callable
 
 from cpgjax import gaits, params as params_mod
 from cpgjax.errors import InputError, JobError
-from cpgjax.params import CPGConfig, CPGParams
+from cpgjax.params import CPGConfig, CPGParams, CPGState
 
 METHODS = ("gradient", "cmaes", "random")
 _VECTOR = ("omega", "R", "X")

@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from typing import NamedTuple, Sequence
+from typing import TYPE_CHECKING, NamedTuple, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -36,6 +36,9 @@ import numpy as np
 from cpgjax import network, objectives
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
+
+if TYPE_CHECKING:  # imported lazily at run time (see _mjx)
+    import mujoco
 from cpgjax.robots import Robot
 
 # CPG-only seconds before physics: the seed's couplings (0.5/s times r = 0.21 rad for

@@ -57,7 +57,6 @@ def test_sharded_population_equals_single_device(tmp_path):
 
 def test_population_must_divide_over_the_devices(tmp_path):
     import jax
-    import numpy as np
     import pytest
 
     from cpgjax import jobs

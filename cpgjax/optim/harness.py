@@ -26,7 +26,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from cpgjax._io import atomic_write_bytes, atomic_write_text
 from cpgjax.errors import JobError
-from cpgjax.optim.methods import Evaluated, Evaluator, Method
+from cpgjax.optim.methods import Evaluator, Method
 from cpgjax.optim.objective import Objective
 from cpgjax.optim.space import Space, decode, sample_uniform
 
