@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np  # noqa: E402
 
 from _results import RESULTS, record  # noqa: E402
+from sim_speed import _timed as _best_time  # noqa: E402  (compile call, then best of repeats)
 
 # omega (3) + w (9) + phi (9): what `cpgjax grad` differentiates that a search moves most.
 FD_PARAMS = 21
@@ -47,20 +48,6 @@ def _peak_bytes() -> int | None:
 
     stats = jax.devices()[0].memory_stats() or {}
     return int(stats["peak_bytes_in_use"]) if "peak_bytes_in_use" in stats else None
-
-
-def _best_time(fn, arg, repeats: int) -> tuple[float, float]:
-    import jax
-
-    t0 = time.perf_counter()
-    jax.block_until_ready(fn(arg))
-    compile_s = time.perf_counter() - t0
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn(arg))
-        best = min(best, time.perf_counter() - t0)
-    return compile_s, best
 
 
 def mjx_figures(batches, seconds, repeats, remat, chunk):
