@@ -2,6 +2,12 @@
 wrong; the CLI prints it on one line and exits with code 2."""
 
 
+def short_repr(value: object, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for quoting bad input in a one-line error."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 class InputError(ValueError):
     """Base class: the user's input (a file, an argument, a model) is wrong."""
 

@@ -16,10 +16,11 @@ import dataclasses
 import math
 import tomllib
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 from cpgjax import gaits, params as params_mod
 from cpgjax.errors import InputError, JobError
+from cpgjax.errors import short_repr as _short
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
 METHODS = ("gradient", "cmaes", "random")
@@ -133,11 +134,6 @@ def _check_table(table: dict, schema: dict, source: str, prefix: str = "") -> No
             raise JobError(f"{source}: key '{prefix}{key}' must be {_type_name(want)}, got {_short(value)}")
         if want is float and not math.isfinite(value):
             raise JobError(f"{source}: key '{prefix}{key}' must be finite, got {value}")
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _positive(value, key: str, source: str):

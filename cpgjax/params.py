@@ -29,6 +29,7 @@ import numpy as np
 
 from cpgjax._io import atomic_write_text
 from cpgjax.errors import ParamsError
+from cpgjax.errors import short_repr as _short
 
 FORMAT = "cpgjax.params/1"
 
@@ -128,11 +129,6 @@ def _array(value: Any, field: str, shape: tuple[int, ...], source: str) -> np.nd
     if not np.all(np.isfinite(arr)):
         raise ParamsError(f"{source}: field '{field}' has a non-finite value")
     return arr
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _check_range(arr: np.ndarray, field: str, lo: float, hi: float, source: str, unit: str) -> None:
