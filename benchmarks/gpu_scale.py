@@ -50,7 +50,7 @@ def _peak_bytes() -> int | None:
     return int(stats["peak_bytes_in_use"]) if "peak_bytes_in_use" in stats else None
 
 
-def mjx_figures(batches, seconds, repeats, remat, chunk):
+def mjx_figures(batches, seconds, repeats, remat, chunk, unroll=1):
     """Forward and gradient throughput of the objective for each batch (ascending, so the
     process-wide peak memory after each is that batch's)."""
     import jax
@@ -62,7 +62,7 @@ def mjx_figures(batches, seconds, repeats, remat, chunk):
     params = sim._as_params(robot.gait("forward").params, jnp.float32)
     out = []
     for batch in sorted(batches):
-        f = sim.make_objective(robot, seconds, "forward", n_starts=batch, remat=remat, chunk=chunk)
+        f = sim.make_objective(robot, seconds, "forward", n_starts=batch, remat=remat, chunk=chunk, unroll=unroll)
         for kind, fn in (("forward", jax.jit(f)), ("gradient", jax.jit(jax.value_and_grad(f)))):
             try:
                 compile_s, best = _best_time(fn, params, repeats)
@@ -125,16 +125,29 @@ def mujoco_c_figures(plant, seconds, batch, threads):
     return {"batch": batch, "steps_per_s": rate, "threads": threads, "seconds_per_rollout": best, "fd_gradient_s": fd_seconds}
 
 
+def _variant(r: dict) -> str:
+    """How a record's program differed from the default (remat on, no chunk, unroll 1)."""
+    if r["device"].startswith("cpu:mujoco-c"):
+        return "MuJoCo C"
+    parts = [] if r.get("remat", True) else ["no remat"]
+    parts += [f"chunk {r['chunk']}"] if r.get("chunk") else []
+    parts += [f"unroll {r['unroll']}"] if r.get("unroll", 1) > 1 else []
+    parts += [r["label"]] if r.get("label") else []
+    return ", ".join(parts) or "default"
+
+
 def write_table(path: Path = Path(__file__).with_name("README.md")) -> None:
     """The gpu_scale records as a markdown table between markers in benchmarks/README.md."""
     import json
 
     recs = [r for r in json.loads(RESULTS.read_text()) if r.get("benchmark") == "gpu_scale" and "steps_per_s" in r]
-    lines = ["| date | device | kind | batch | steps/s | peak memory | x over MuJoCo C FD |", "|---|---|---|---|---|---|---|"]
+    lines = ["| date | device | kind | batch | variant | steps/s | peak memory | x over MuJoCo C FD |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in recs:
         mem = f"{r['peak_mem_bytes'] / 2**30:.2f} GiB" if r.get("peak_mem_bytes") else "-"
         sp = f"{r['speedup_vs_mujoco_fd']:.0f}" if r.get("speedup_vs_mujoco_fd") else "-"
-        lines.append(f"| {r['date'][:10]} | {r['device']} | {r['kind']} | {r['batch']} | {r['steps_per_s'] / 1e6:.2f} M | {mem} | {sp} |")
+        lines.append(f"| {r['date'][:10]} | {r['device']} | {r['kind']} | {r['batch']} | {_variant(r)} | "
+                     f"{r['steps_per_s'] / 1e6:.2f} M | {mem} | {sp} |")
     begin, end = "<!-- gpu_scale:begin -->", "<!-- gpu_scale:end -->"
     text = path.read_text() if path.exists() else ""
     block = "\n".join([begin, *lines, end])
@@ -154,6 +167,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-remat", action="store_true")
     ap.add_argument("--chunk", type=int, default=None)
+    ap.add_argument("--unroll", type=int, default=1, help="CPG steps per scan iteration")
+    ap.add_argument("--label", default="", help="names a variant in the records (e.g. an XLA flag tried)")
     ap.add_argument("--c-batch", type=int, default=1024, help="batch for MuJoCo C (0 skips it)")
     ap.add_argument("--threads", type=int, default=os.cpu_count())
     ap.add_argument("--name", default="hexapod3-forward")
@@ -164,11 +179,12 @@ def main(argv=None) -> int:
         write_table()
         return 0
     device = _device_name()
-    figs, plant = mjx_figures(a.batch, a.seconds, a.repeats, not a.no_remat, a.chunk)
+    figs, plant = mjx_figures(a.batch, a.seconds, a.repeats, not a.no_remat, a.chunk, a.unroll)
     c = mujoco_c_figures(plant, a.seconds, a.c_batch, a.threads) if a.c_batch else None
     records = []
     context = {"benchmark": "gpu_scale", "name": a.name, "horizon_s": a.seconds, "remat": not a.no_remat,
-               "chunk": a.chunk, "substeps": plant.substeps, "timestep_s": plant.timestep}
+               "chunk": a.chunk, "unroll": a.unroll, "substeps": plant.substeps, "timestep_s": plant.timestep,
+               "xla_flags": os.environ.get("XLA_FLAGS", ""), "label": a.label}
     for fig in figs:
         rec = {**context, "device": device, **fig}
         if c and fig["kind"] == "gradient" and "seconds_per_call" in fig:

@@ -300,6 +300,21 @@ def initial_data(plant: Plant, theta0, model=None, floor_z: float = 0.0):
     return mjx.kinematics(model, data.replace(qpos=q))
 
 
+# What mjx.step reads of mjx.Data that a step changes; the rest (kinematics, inertia,
+# contacts, constraint rows: ~9 KB per world for the hexapod against ~0.2 KB) it recomputes
+# from these. The scan carries only these, so reverse mode stores 40x less per step.
+# Stepping from a template Data with these replaced is bit-identical (tests/test_sim.py).
+_STATE_FIELDS = ("qpos", "qvel", "act", "qacc_warmstart", "ctrl", "time")
+
+
+def _state_of(d) -> tuple:
+    return tuple(getattr(d, k) for k in _STATE_FIELDS)
+
+
+def _with_state(d, state: tuple):
+    return d.replace(**dict(zip(_STATE_FIELDS, state)))
+
+
 def rollout(
     plant: Plant,
     params: CPGParams,
@@ -312,6 +327,7 @@ def rollout(
     remat: bool = True,
     chunk: int | None = None,
     truncate: bool = False,
+    unroll: int = 1,
 ):
     """Run CPG and physics together for ``n_steps`` CPG steps.
 
@@ -334,10 +350,16 @@ def rollout(
         whole: reverse mode then stores one carry per chunk plus one chunk's steps.
       truncate: with ``chunk``, stop gradients through the physics state at chunk
         boundaries (truncated backpropagation, measured in docs/sim.md; off by default).
+      unroll: CPG steps per loop iteration of the scan (> 1 also unrolls the physics
+        substeps): fewer loop iterations on an accelerator, longer compiles.
 
     Returns:
-      (final CPG state, final mjx.Data, :class:`SimOut`).
+      (final CPG state, final mjx.Data, :class:`SimOut`). The final Data's state
+      (qpos, qvel, act, ctrl, time) is current; its derived fields (kinematics,
+      contacts) are the start's: ``mjx.forward`` it if they are needed.
     """
+    if isinstance(unroll, bool) or not isinstance(unroll, int) or unroll < 1:
+        raise InputError(f"unroll must be a whole number >= 1, got {unroll!r}")
     mjx = _mjx()
     model = plant.mjx_model if model is None else model
     T = plant.T
@@ -347,7 +369,8 @@ def rollout(
         return d, jnp.sum(jnp.abs(d.qfrc_actuator * d.qvel))
 
     def body(carry, xs):
-        state, d = carry
+        state, phys = carry
+        d = _with_state(data, phys)
         if events is not None:
             kick, push = xs
             state = jax.tree.map(jnp.add, state, kick)
@@ -356,18 +379,18 @@ def rollout(
         theta = network.output(state)
         ctrl = controls(plant, theta)
         d = d.replace(ctrl=ctrl)
-        d, p = jax.lax.scan(physics, d, None, length=plant.substeps)
+        d, p = jax.lax.scan(physics, d, None, length=plant.substeps, unroll=unroll > 1)
         pos, heading, up_z = _pose(plant, d.qpos)
         feet = plant.foot_geoms
         # geom_xpos is from the last substep's kinematics, one substep behind qpos.
         touch = d.geom_xpos[feet, 2] - model.geom_size[feet, 0] < 0.0
-        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, state.phi, touch, d.qpos)
+        return (state, _state_of(d)), (pos, heading, up_z, jnp.mean(p), theta, ctrl, state.phi, touch, d.qpos)
 
     if remat:
         body = jax.checkpoint(body)
     xs = None if events is None else (events.kick, events.push)
     if chunk is None or chunk >= n_steps:
-        (state, d), ys = jax.lax.scan(body, (cpg, data), xs, length=n_steps)
+        (state, phys), ys = jax.lax.scan(body, (cpg, _state_of(data)), xs, length=n_steps, unroll=unroll)
     else:
         if n_steps % chunk:
             raise InputError(f"chunk = {chunk} must divide the rollout's {n_steps} steps")
@@ -376,11 +399,11 @@ def rollout(
         @jax.checkpoint
         def outer(carry, xs_c):
             if truncate:
-                carry = (carry[0], jax.lax.stop_gradient(carry[1]))
-            return jax.lax.scan(body, carry, xs_c, length=chunk)
+                carry = (carry[0], jax.tree.map(jax.lax.stop_gradient, carry[1]))
+            return jax.lax.scan(body, carry, xs_c, length=chunk, unroll=unroll)
 
         xs_c = None if xs is None else jax.tree.map(lambda a: a.reshape((n_chunks, chunk) + a.shape[1:]), xs)
-        (state, d), ys = jax.lax.scan(outer, (cpg, data), xs_c, length=n_chunks)
+        (state, phys), ys = jax.lax.scan(outer, (cpg, _state_of(data)), xs_c, length=n_chunks)
         ys = jax.tree.map(lambda a: a.reshape((n_steps,) + a.shape[2:]), ys)
     pos0, heading0, up0 = _pose(plant, data.qpos)
     pos, heading, up_z, power, theta, ctrl, phase, contact, qpos = ys
@@ -395,7 +418,7 @@ def rollout(
         contact=contact,
         qpos=qpos,
     )
-    return state, d, out
+    return state, _with_state(data, phys), out
 
 
 def warm_up(params: CPGParams, init: CPGState, T: float, n_steps: int) -> CPGState:
@@ -471,6 +494,7 @@ def make_objective(
     remat: bool = True,
     chunk: int | None = None,
     truncate: bool = False,
+    unroll: int = 1,
     dtype=jnp.float32,
 ):
     """``f(params) -> scalar``: the mean over ``n_starts`` starts of the named objective
@@ -486,7 +510,7 @@ def make_objective(
         objective (phases matter: the seed's couplings lock phases in tens of seconds).
       warmup: CPG-only seconds before the physics starts.
       T: CPG step, s.
-      remat, chunk, truncate: see :func:`rollout`.
+      remat, chunk, truncate, unroll: see :func:`rollout`.
       dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
 
     Returns:
@@ -510,7 +534,7 @@ def make_objective(
 
     def with_shifts(params: CPGParams, start_shifts):
         outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
-                          remat=remat, chunk=chunk, truncate=truncate)
+                          remat=remat, chunk=chunk, truncate=truncate, unroll=unroll)
         m = batch_metrics(plant, outs)
         return jnp.mean(pick(m))
 

@@ -125,6 +125,23 @@ def test_mjx_agrees_with_mujoco_c(gait_runs, plant, gait):
     assert moved > 5 * err or gait == "cw", (moved, err)
 
 
+def test_rollout_carry_is_the_whole_physics_state(gait_runs, plant):
+    """The rollout carries only the state fields of mjx.Data between steps (for memory);
+    stepping the full Data by hand with the same controls must give the same motion."""
+    from mujoco import mjx
+
+    qpos0, out, _ = gait_runs["forward"]
+    step = jax.jit(lambda d, ctrl: mjx.step(plant.mjx_model, mjx.step(plant.mjx_model, d.replace(ctrl=ctrl))))
+    assert plant.substeps == 2
+    d = mjx.kinematics(plant.mjx_model, mjx.make_data(plant.mjx_model).replace(qpos=jnp.asarray(qpos0[0])))
+    err = []
+    for k in range(100):
+        d = step(d, jnp.asarray(out.ctrl[0, k]))
+        err.append(np.abs(np.asarray(d.qpos) - out.qpos[0, k]).max())
+    moved = np.abs(out.qpos[0, 99] - qpos0[0]).max()
+    assert max(err) < 1e-6 and moved > 0.05, (max(err), moved)  # measured 1.5e-8; 3e-5 without the warm start
+
+
 # --------------------------------------------------------------------------- stability, MuJoCo C
 
 

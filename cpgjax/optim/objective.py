@@ -107,7 +107,7 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
 # --------------------------------------------------------------------------- MJX robots
 
 # Options a job's [options] table may pass to cpgjax.sim.make_objective.
-SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool}
+SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool, "unroll": int}
 
 
 def _sim_options(options: Mapping[str, Any], source: str) -> dict:
