@@ -300,21 +300,6 @@ def initial_data(plant: Plant, theta0, model=None, floor_z: float = 0.0):
     return mjx.kinematics(model, data.replace(qpos=q))
 
 
-# What mjx.step reads of mjx.Data that a step changes; the rest (kinematics, inertia,
-# contacts, constraint rows: ~9 KB per world for the hexapod against ~0.2 KB) it recomputes
-# from these. The scan carries only these, so reverse mode stores 40x less per step.
-# Stepping from a template Data with these replaced is bit-identical (tests/test_sim.py).
-_STATE_FIELDS = ("qpos", "qvel", "act", "qacc_warmstart", "ctrl", "time")
-
-
-def _state_of(d) -> tuple:
-    return tuple(getattr(d, k) for k in _STATE_FIELDS)
-
-
-def _with_state(d, state: tuple):
-    return d.replace(**dict(zip(_STATE_FIELDS, state)))
-
-
 def rollout(
     plant: Plant,
     params: CPGParams,
@@ -354,9 +339,7 @@ def rollout(
         substeps): fewer loop iterations on an accelerator, longer compiles.
 
     Returns:
-      (final CPG state, final mjx.Data, :class:`SimOut`). The final Data's state
-      (qpos, qvel, act, ctrl, time) is current; its derived fields (kinematics,
-      contacts) are the start's: ``mjx.forward`` it if they are needed.
+      (final CPG state, final mjx.Data, :class:`SimOut`).
     """
     if isinstance(unroll, bool) or not isinstance(unroll, int) or unroll < 1:
         raise InputError(f"unroll must be a whole number >= 1, got {unroll!r}")
@@ -369,8 +352,7 @@ def rollout(
         return d, jnp.sum(jnp.abs(d.qfrc_actuator * d.qvel))
 
     def body(carry, xs):
-        state, phys = carry
-        d = _with_state(data, phys)
+        state, d = carry
         if events is not None:
             kick, push = xs
             state = jax.tree.map(jnp.add, state, kick)
@@ -384,13 +366,13 @@ def rollout(
         feet = plant.foot_geoms
         # geom_xpos is from the last substep's kinematics, one substep behind qpos.
         touch = d.geom_xpos[feet, 2] - model.geom_size[feet, 0] < 0.0
-        return (state, _state_of(d)), (pos, heading, up_z, jnp.mean(p), theta, ctrl, state.phi, touch, d.qpos)
+        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, state.phi, touch, d.qpos)
 
     if remat:
         body = jax.checkpoint(body)
     xs = None if events is None else (events.kick, events.push)
     if chunk is None or chunk >= n_steps:
-        (state, phys), ys = jax.lax.scan(body, (cpg, _state_of(data)), xs, length=n_steps, unroll=unroll)
+        (state, d), ys = jax.lax.scan(body, (cpg, data), xs, length=n_steps, unroll=unroll)
     else:
         if n_steps % chunk:
             raise InputError(f"chunk = {chunk} must divide the rollout's {n_steps} steps")
@@ -399,11 +381,11 @@ def rollout(
         @jax.checkpoint
         def outer(carry, xs_c):
             if truncate:
-                carry = (carry[0], jax.tree.map(jax.lax.stop_gradient, carry[1]))
+                carry = (carry[0], jax.lax.stop_gradient(carry[1]))
             return jax.lax.scan(body, carry, xs_c, length=chunk, unroll=unroll)
 
         xs_c = None if xs is None else jax.tree.map(lambda a: a.reshape((n_chunks, chunk) + a.shape[1:]), xs)
-        (state, phys), ys = jax.lax.scan(outer, (cpg, _state_of(data)), xs_c, length=n_chunks)
+        (state, d), ys = jax.lax.scan(outer, (cpg, data), xs_c, length=n_chunks)
         ys = jax.tree.map(lambda a: a.reshape((n_steps,) + a.shape[2:]), ys)
     pos0, heading0, up0 = _pose(plant, data.qpos)
     pos, heading, up_z, power, theta, ctrl, phase, contact, qpos = ys
@@ -418,7 +400,7 @@ def rollout(
         contact=contact,
         qpos=qpos,
     )
-    return state, _with_state(data, phys), out
+    return state, d, out
 
 
 def warm_up(params: CPGParams, init: CPGState, T: float, n_steps: int) -> CPGState:

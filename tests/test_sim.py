@@ -125,9 +125,10 @@ def test_mjx_agrees_with_mujoco_c(gait_runs, plant, gait):
     assert moved > 5 * err or gait == "cw", (moved, err)
 
 
-def test_rollout_carry_is_the_whole_physics_state(gait_runs, plant):
-    """The rollout carries only the state fields of mjx.Data between steps (for memory);
-    stepping the full Data by hand with the same controls must give the same motion."""
+def test_rollout_is_mjx_step_with_its_controls(gait_runs, plant):
+    """The rollout is mjx.step, substeps per CPG step, with the controls it reports:
+    stepping by hand with those controls gives the same motion (float32, same program
+    pieces: 1.5e-8 m measured; forgetting the solver's warm start between steps gives 3e-5)."""
     from mujoco import mjx
 
     qpos0, out, _ = gait_runs["forward"]
@@ -139,7 +140,7 @@ def test_rollout_carry_is_the_whole_physics_state(gait_runs, plant):
         d = step(d, jnp.asarray(out.ctrl[0, k]))
         err.append(np.abs(np.asarray(d.qpos) - out.qpos[0, k]).max())
     moved = np.abs(out.qpos[0, 99] - qpos0[0]).max()
-    assert max(err) < 1e-6 and moved > 0.05, (max(err), moved)  # measured 1.5e-8; 3e-5 without the warm start
+    assert max(err) < 1e-6 and moved > 0.05, (max(err), moved)
 
 
 # --------------------------------------------------------------------------- stability, MuJoCo C
