@@ -246,6 +246,24 @@ def test_mjcf_path_resolves_from_the_package():
     assert ROBOT.mjcf_path == (ROOT / "mjcf" / "hexapod3.xml")
 
 
+def test_a_wheel_ships_every_package_and_model():
+    """pyproject lists packages by hand (so that mjcf/ can ship as cpgjax/mjcf in a
+    wheel, where robots.mjcf_path looks second): every package folder and every model
+    must be in that list and those globs."""
+    import fnmatch
+    import tomllib
+
+    tool = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "cpgjax").rglob("__init__.py")}
+    assert found | {"cpgjax.mjcf"} == set(tool["packages"]), sorted(found ^ set(tool["packages"]))
+    assert tool["package-dir"]["cpgjax.mjcf"] == "mjcf"
+    models = [p.name for p in (ROOT / "mjcf").iterdir() if p.is_file()]
+    unshipped = [m for m in models if not any(fnmatch.fnmatch(m, g) for g in tool["package-data"]["cpgjax.mjcf"])]
+    assert models and not unshipped, unshipped
+    for robot in robots.ROBOTS.values():
+        assert robot.mjcf in models
+
+
 # --------------------------------------------------------------------------- CLI
 
 
