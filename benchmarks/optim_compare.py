@@ -64,7 +64,6 @@ def main(argv=None) -> int:
     ap.add_argument("--no-record", action="store_true")
     a = ap.parse_args(argv)
 
-    import dataclasses
 
     import jax
 
@@ -72,23 +71,11 @@ def main(argv=None) -> int:
 
     cache.enable()
     base = jobs.load(a.job)
-    if a.population or a.sim_steps:
-        raw = dict(base.raw)
-        if a.population:  # every method's, including a table's own population
-            raw["population"] = a.population
-            for table in METHODS:
-                if isinstance(raw.get(table), dict) and "population" in raw[table]:
-                    raw[table] = {k: v for k, v in raw[table].items() if k != "population"}
-        if a.sim_steps:
-            raw["budget"] = {"sim_steps": a.sim_steps}
-        base = dataclasses.replace(base, population=raw.get("population", base.population), raw=raw,
-                                   gradient=raw.get("gradient", {}), cmaes=raw.get("cmaes", {}),
-                                   budget_sim_steps=a.sim_steps or base.budget_sim_steps,
-                                   budget_iterations=None if a.sim_steps else base.budget_iterations)
+    base = jobs.override(base, population=a.population, sim_steps=a.sim_steps)
     runs = []
     for seed in a.seeds:
         for method in a.methods:
-            job = dataclasses.replace(base, seed=seed, raw={**base.raw, "seed": seed})
+            job = jobs.override(base, seed=seed)
             out = Path(a.out) / f"{base.name}-{method}-s{seed}"
             t0 = time.perf_counter()
             o = jobs.run_job(job, out, method=method, force=True)

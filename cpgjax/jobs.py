@@ -176,6 +176,11 @@ def loads(text: str, source: str = "job", folder: str = ".") -> Job:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise JobError(f"{source}: not valid TOML ({err})") from None
+    return from_raw(raw, source, folder)
+
+
+def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
+    """Validate a job given as the table a job file parses to."""
     _check_table(raw, _TOP, source)
     for key in _REQUIRED:
         if key not in raw:
@@ -238,6 +243,24 @@ def loads(text: str, source: str = "job", folder: str = ".") -> Job:
         if key in grad:
             _positive(grad[key], f"gradient.{key}", source)
     return job
+
+
+def override(job: Job, *, population: int | None = None, sim_steps: int | None = None,
+             seed: int | None = None) -> Job:
+    """The job with its population (every method's: a method table's own population
+    goes), budget in simulator steps or seed replaced, validated again. The changes
+    are in ``job.raw``, so they reach job.json and the resume fingerprint."""
+    raw = dict(job.raw)
+    if population is not None:
+        raw["population"] = population
+        for table in METHODS:
+            if isinstance(raw.get(table), dict) and "population" in raw[table]:
+                raw[table] = {k: v for k, v in raw[table].items() if k != "population"}
+    if sim_steps is not None:
+        raw["budget"] = {"sim_steps": sim_steps}
+    if seed is not None:
+        raw["seed"] = seed
+    return from_raw(raw, job.source, job.folder)
 
 
 def load(path: str | Path) -> Job:

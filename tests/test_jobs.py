@@ -195,3 +195,33 @@ def test_distributed_without_a_cluster_is_a_clear_error(tmp_path, capsys):
     assert main(["optimize", str(path), "--out", str(tmp_path / "run"), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert str(path) in err and "'distributed'" in err and "jax.distributed.initialize failed" in err
+
+
+def test_cli_overrides_population_budget_and_seed(tmp_path, capsys):
+    """--population/--sim-steps/--seed replace the job's (a GPU wants hundreds of members):
+    the run spends them, job.json records them, and a bad value exits 2 writing nothing."""
+    path = write_job(tmp_path, population=8, iterations=6)
+    out = tmp_path / "run"
+    job = jobs.load(path)
+    _, _, objective = jobs.build(job)
+    budget = 4 * objective.steps_per_eval * 3  # three iterations of 4 members
+    args = ["optimize", str(path), "--out", str(out), "--no-progress", "--population", "4", "--sim-steps", str(budget), "--seed", "5"]
+    assert main(args) == 0
+    lines = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+    assert [line["sim_steps"] for line in lines] == [budget // 3, 2 * budget // 3, budget]
+    recorded = json.loads((out / "job.json").read_text())
+    assert (recorded["population"], recorded["seed"], recorded["budget"]) == (4, 5, {"sim_steps": budget})
+    capsys.readouterr()
+    assert main(args + ["--resume"]) == 0  # the same overrides resume the same run
+    with pytest.raises(SystemExit) as exit_:
+        main(["optimize", str(path), "--out", str(tmp_path / "bad"), "--population", "0"])
+    assert exit_.value.code == 2 and "--population: must be >= 1, got 0" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
+
+
+def test_override_drops_a_method_tables_own_population(tmp_path):
+    job = jobs.load(write_job(tmp_path, extra='[random]\npopulation = 2\n'))
+    assert jobs.for_method(job, "random").population == 2
+    assert jobs.for_method(jobs.override(job, population=6), "random").population == 6
+    with pytest.raises(JobError, match="key 'population' must be > 0, got -1"):
+        jobs.override(job, population=-1)

@@ -26,6 +26,10 @@ def add_parser(sub):
     p.add_argument("--out", metavar="DIR", help="output folder (default: the job's 'output')")
     p.add_argument("--iterations", type=_positive_int, metavar="N", help="run N iterations instead of what the budget buys")
     p.add_argument("--method", choices=("gradient", "cmaes", "random"), help="override the job's method (same budget)")
+    p.add_argument("--population", type=_positive_int, metavar="N",
+                   help="override the members searched in parallel, every method's (e.g. hundreds on a GPU)")
+    p.add_argument("--sim-steps", type=_positive_int, metavar="N", help="override the budget: N simulator steps")
+    p.add_argument("--seed", type=int, metavar="N", help="override the job's seed")
     p.add_argument("--resume", action="store_true", help="continue the run in DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="overwrite the run in DIR")
     p.add_argument("--cache-dir", metavar="DIR", help="JAX compilation cache folder (default: the job's cache_dir, else $CPGJAX_CACHE_DIR or ~/.cache/cpgjax/jax)")
@@ -49,7 +53,7 @@ def run(args) -> int:
 
     if args.resume and args.force:
         raise InputError("--resume and --force contradict each other")
-    job = jobs.load(args.job)
+    job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed)
     if args.cache_dir or job.cache_dir:
         cache.enable(args.cache_dir or job.cache_dir)
     _distributed(job)
