@@ -14,14 +14,15 @@ from pathlib import Path
 
 import pytest
 
-# Subprocesses (CLI tests) inherit the variable, so they share the same cache.
-CACHE_DIR = Path(os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache")))
+# Subprocesses (CLI tests) inherit the variable, so they share the same cache;
+# CPGJAX_CACHE_DIR=off runs the suite with it off, as for the library.
+os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache"))
 
 import jax  # noqa: E402
 
 from cpgjax import cache  # noqa: E402
 
-cache.enable(CACHE_DIR)
+CACHE_DIR = cache.enable()
 
 ROOT = Path(__file__).resolve().parents[1]
 
