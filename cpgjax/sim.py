@@ -463,79 +463,6 @@ def default_init(robot: Robot, objective: str) -> CPGState:
     return robot.gait(gait).init
 
 
-def make_objective(
-    robot: Robot,
-    seconds: float,
-    objective: str = "forward",
-    n_starts: int = DEFAULT_STARTS,
-    seed: int = 0,
-    *,
-    init: CPGState | None = None,
-    warmup: float = DEFAULT_WARMUP,
-    T: float = DEFAULT_T,
-    remat: bool = True,
-    chunk: int | None = None,
-    truncate: bool = False,
-    unroll: int = 1,
-    dtype=jnp.float32,
-):
-    """``f(params) -> scalar``: the mean over ``n_starts`` starts of the named objective
-    (higher is better). Pure; jit, vmap and grad it.
-
-    Args:
-      robot: a registry robot.
-      seconds: physics horizon, s (a whole number of CPG steps).
-      objective: a key of :data:`cpgjax.objectives.OBJECTIVES`.
-      n_starts: starts averaged over (each a phase shift from ``seed``).
-      seed: fixes the starts.
-      init: CPG state the warm-up starts from; default the robot gait that matches the
-        objective (phases matter: the seed's couplings lock phases in tens of seconds).
-      warmup: CPG-only seconds before the physics starts.
-      T: CPG step, s.
-      remat, chunk, truncate, unroll: see :func:`rollout`.
-      dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
-
-    Returns:
-      ``f`` with attributes ``physics_steps`` (simulator steps per call), ``plant``,
-      ``shifts`` (the starts' phase shifts, from ``seed``) and ``with_shifts(params,
-      shifts)`` (the same objective with the shifts as an argument; ``f(params)`` is
-      ``f.with_shifts(params, f.shifts)``).
-    """
-    _check_objective(objective)
-    plant = load_plant(robot, T)
-    n_steps = plant.steps(seconds)
-    if n_steps < 1:
-        raise InputError(f"seconds must be at least one CPG step ({T:g} s), got {seconds:g}")
-    if n_starts < 1:
-        raise InputError(f"n_starts must be >= 1, got {n_starts}")
-    n_warm = _whole_steps(warmup, T, "warmup")
-    init = default_init(robot, objective) if init is None else init
-    init = CPGState(*(jnp.asarray(a, dtype) for a in init))
-    shifts = phase_shifts(seed, n_starts, dtype)
-    pick = objectives.OBJECTIVES[objective]
-
-    def with_shifts(params: CPGParams, start_shifts):
-        outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
-                          remat=remat, chunk=chunk, truncate=truncate, unroll=unroll)
-        m = batch_metrics(plant, outs)
-        return jnp.mean(pick(m))
-
-    def f(params: CPGParams):
-        return with_shifts(params, shifts)
-
-    f.physics_steps = n_starts * n_steps * plant.substeps
-    f.plant = plant
-    # The starts as a traced argument: a jitted caller that passes ``f.shifts`` to
-    # ``f.with_shifts`` compiles one program for every seed (``f`` itself bakes them in
-    # as constants, so each seed is a new program).
-    f.shifts = shifts
-    f.with_shifts = with_shifts
-    return f
-
-
-# --------------------------------------------------------------------------- evaluate
-
-
 class Push(NamedTuple):
     """A push on the torso: ``force`` (N, world x y z) from ``time`` for ``duration`` s."""
 
@@ -569,6 +496,85 @@ def build_events(plant: Plant, n_steps: int, pushes: Sequence[Push] = (),
     return Events(kick=sched.kick, push=push)
 
 
+def make_objective(
+    robot: Robot,
+    seconds: float,
+    objective: str = "forward",
+    n_starts: int = DEFAULT_STARTS,
+    seed: int = 0,
+    *,
+    init: CPGState | None = None,
+    warmup: float = DEFAULT_WARMUP,
+    T: float = DEFAULT_T,
+    remat: bool = True,
+    chunk: int | None = None,
+    truncate: bool = False,
+    unroll: int = 1,
+    pushes: Sequence[Push] = (),
+    dtype=jnp.float32,
+):
+    """``f(params) -> scalar``: the mean over ``n_starts`` starts of the named objective
+    (higher is better). Pure; jit, vmap and grad it.
+
+    Args:
+      robot: a registry robot.
+      seconds: physics horizon, s (a whole number of CPG steps).
+      objective: a key of :data:`cpgjax.objectives.OBJECTIVES`.
+      n_starts: starts averaged over (each a phase shift from ``seed``).
+      seed: fixes the starts.
+      init: CPG state the warm-up starts from; default the robot gait that matches the
+        objective (phases matter: the seed's couplings lock phases in tens of seconds).
+      warmup: CPG-only seconds before the physics starts.
+      T: CPG step, s.
+      remat, chunk, truncate, unroll: see :func:`rollout`.
+      pushes: :class:`Push` es on the torso, the same in every start (a gait tuned with
+        them must keep walking when shoved).
+      dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
+
+    Returns:
+      ``f`` with attributes ``physics_steps`` (simulator steps per call), ``plant``,
+      ``shifts`` (the starts' phase shifts, from ``seed``) and ``with_shifts(params,
+      shifts)`` (the same objective with the shifts as an argument; ``f(params)`` is
+      ``f.with_shifts(params, f.shifts)``).
+    """
+    _check_objective(objective)
+    plant = load_plant(robot, T)
+    n_steps = plant.steps(seconds)
+    if n_steps < 1:
+        raise InputError(f"seconds must be at least one CPG step ({T:g} s), got {seconds:g}")
+    if n_starts < 1:
+        raise InputError(f"n_starts must be >= 1, got {n_starts}")
+    n_warm = _whole_steps(warmup, T, "warmup")
+    init = default_init(robot, objective) if init is None else init
+    init = CPGState(*(jnp.asarray(a, dtype) for a in init))
+    shifts = phase_shifts(seed, n_starts, dtype)
+    pick = objectives.OBJECTIVES[objective]
+    events = build_events(plant, n_steps, pushes)
+    if events is not None:
+        events = jax.tree.map(lambda a: jnp.asarray(a, dtype), events)
+
+    def with_shifts(params: CPGParams, start_shifts):
+        outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
+                          events, remat=remat, chunk=chunk, truncate=truncate, unroll=unroll)
+        m = batch_metrics(plant, outs)
+        return jnp.mean(pick(m))
+
+    def f(params: CPGParams):
+        return with_shifts(params, shifts)
+
+    f.physics_steps = n_starts * n_steps * plant.substeps
+    f.plant = plant
+    # The starts as a traced argument: a jitted caller that passes ``f.shifts`` to
+    # ``f.with_shifts`` compiles one program for every seed (``f`` itself bakes them in
+    # as constants, so each seed is a new program).
+    f.shifts = shifts
+    f.with_shifts = with_shifts
+    return f
+
+
+# --------------------------------------------------------------------------- evaluate
+
+
 @functools.partial(jax.jit, static_argnames=("plant", "n_steps", "n_warm", "objective"))
 def _evaluate_jit(plant, params, init, shifts, events, n_steps, n_warm, objective):
     outs = run_starts(plant, params, init, shifts, n_steps, n_warm, events, remat=False)
@@ -593,7 +599,8 @@ def evaluate(
     """Run the evaluation protocol for a params file and return its metrics.
 
     ``objective`` is exactly what ``make_objective(robot, seconds, objective, n_starts,
-    seed, init=config.init, warmup=warmup)(config.params)`` returns (without events).
+    seed, init=config.init, warmup=warmup, pushes=pushes)(config.params)`` returns
+    (without perturbations).
 
     Returns:
       dict with forward_m, lateral_m, yaw_rad, energy_j, cost_of_transport (means over

@@ -82,3 +82,42 @@ def test_seeds_share_one_compiled_program(tmp_path):
     assert not jnp.array_equal(shifts[0], shifts[1])
     strip = lambda t: t.replace("jit__step", "")  # noqa: E731
     assert strip(lowered[0]) == strip(lowered[1])
+
+
+def _tiny_hexapod_job(tmp_path, extra="", name="tiny.toml"):
+    text = (ROOT / "optimize" / "hexapod-forward.toml").read_text()
+    for old, new in [("horizon = 2.0", "horizon = 0.3"), ("n_starts = 4", "n_starts = 2"), ("warmup = 30.0", "warmup = 0.5")]:
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / name
+    path.write_text(text.replace("[budget]", extra + "\n[budget]"))
+    return jobs.load(path)
+
+
+def test_a_job_can_tune_against_pushes(tmp_path):
+    """[[options.pushes]] shove the torso in every start of the search's objective, and
+    the report (best.json's metrics) scores the same pushed protocol."""
+    if importlib.util.find_spec("cpgjax.sim") is None:
+        pytest.skip("no simulator in this build")
+    back = "[[options.pushes]]\ntime = 0.05\nduration = 0.05\nforce = [-0.2, 0.0, 0.0]\n"
+    start, _, pushed = jobs.build(_tiny_hexapod_job(tmp_path, back))
+    _, _, quiet = jobs.build(_tiny_hexapod_job(tmp_path, name="quiet.toml"))
+    value, calm = float(pushed.fn(start.params)), float(quiet.fn(start.params))
+    assert "1 push" in pushed.description
+    assert value == pytest.approx(pushed.report(start)["value"], abs=1e-6)
+    assert value < calm - 0.002, (value, calm)  # m: shoved backwards, it walks less far
+
+
+@pytest.mark.parametrize("push, message", [
+    ("time = 0.05\nduration = 0.05\nforce = [1.0, 0.0]", "key 'options.pushes[0].force' must be 3 numbers"),
+    ("time = 0.05\nforce = [1.0, 0.0, 0.0]", "key 'options.pushes[0]' must be a table with exactly time, duration, force"),
+    ("time = 5.0\nduration = 0.05\nforce = [1.0, 0.0, 0.0]", "key 'options.pushes': push at t = 5 s is after the end of the run (0.3 s)"),
+    ("time = 0.05\nduration = 0.05\nforce = [nan, 0.0, 0.0]", "key 'options.pushes': push force must be 3 finite numbers"),
+])
+def test_bad_pushes_name_the_key(tmp_path, push, message):
+    if importlib.util.find_spec("cpgjax.sim") is None:
+        pytest.skip("no simulator in this build")
+    job = _tiny_hexapod_job(tmp_path, "[[options.pushes]]\n" + push + "\n")
+    with pytest.raises(JobError) as err:
+        jobs.build(job)
+    assert message in str(err.value) and str(job.source) in str(err.value)

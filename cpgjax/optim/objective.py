@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from cpgjax import gaits, network
-from cpgjax.errors import InputError, JobError
+from cpgjax.errors import InputError, JobError, short_repr
 from cpgjax.params import CPGConfig, CPGParams
 
 
@@ -107,7 +107,29 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
 # --------------------------------------------------------------------------- MJX robots
 
 # Options a job's [options] table may pass to cpgjax.sim.make_objective.
-SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool, "unroll": int}
+SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool, "unroll": int,
+               "pushes": list}
+PUSH_KEYS = ("time", "duration", "force")
+
+
+def _pushes(items: list, source: str) -> tuple:
+    """``[[options.pushes]]`` tables (time s, duration s, force [N, N, N]) as sim.Push."""
+    from cpgjax.sim import Push
+
+    out = []
+    for k, item in enumerate(items):
+        key = f"options.pushes[{k}]"
+        if not isinstance(item, dict) or set(item) != set(PUSH_KEYS):
+            raise JobError(f"{source}: key '{key}' must be a table with exactly {', '.join(PUSH_KEYS)}, got {short_repr(item)}")
+        for name in ("time", "duration"):
+            if isinstance(item[name], bool) or not isinstance(item[name], (int, float)):
+                raise JobError(f"{source}: key '{key}.{name}' must be a number (s), got {short_repr(item[name])}")
+        force = item["force"]
+        if not isinstance(force, list) or len(force) != 3 or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in force):
+            raise JobError(f"{source}: key '{key}.force' must be 3 numbers (N, world x y z), got {short_repr(force)}")
+        out.append(Push(float(item["time"]), float(item["duration"]), tuple(float(x) for x in force)))
+    return tuple(out)
 
 
 def _sim_options(options: Mapping[str, Any], source: str) -> dict:
@@ -120,7 +142,7 @@ def _sim_options(options: Mapping[str, Any], source: str) -> dict:
             value = float(value)
         if not isinstance(value, want) or (want is int and isinstance(value, bool)):
             raise JobError(f"{source}: key 'options.{key}' must be {want.__name__}, got {value!r}")
-        out[key] = value
+        out[key] = _pushes(value, source) if key == "pushes" else value
     return out
 
 
@@ -129,6 +151,8 @@ def _blame(err: InputError) -> str:
     msg = str(err)
     if type(err).__name__ == "ModelError":  # the robot's model file is missing or unusable
         return "robot"
+    if msg.startswith("push"):
+        return "options.pushes"
     for option in SIM_OPTIONS:
         if option in msg:
             return f"options.{option}"
@@ -164,15 +188,17 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
         raise JobError(f"{source}: key '{_blame(err)}': {err}") from None
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
     warmup = kwargs.get("warmup", sim.DEFAULT_WARMUP)
+    pushes = kwargs.get("pushes", ())
 
     def evaluate(config: CPGConfig) -> dict:
-        # The same protocol as fn (same starts, warm-up, seed), plus the torso's path.
+        # The same protocol as fn (same starts, warm-up, seed, pushes), plus the torso's path.
         res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective,
-                           n_starts=n_starts, warmup=warmup, return_outputs=True)
+                           n_starts=n_starts, warmup=warmup, pushes=pushes, return_outputs=True)
         pos = res.pop("outputs").pos
         return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
 
-    return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts",
+    shoved = f", {len(pushes)} push{'es' if len(pushes) > 1 else ''}" if pushes else ""
+    return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts{shoved}",
                      evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup),
                      fn_args=getattr(fn, "with_shifts", None), args=(fn.shifts,) if hasattr(fn, "with_shifts") else ())
 
