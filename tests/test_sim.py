@@ -234,6 +234,8 @@ def test_unknown_robot_objective_and_bad_seconds():
         sim.make_objective(ROBOT, 1.0, "sideways")
     with pytest.raises(InputError, match=r"seconds = 1.005 s is not a whole number of CPG steps"):
         sim.make_objective(ROBOT, 1.005)
+    with pytest.raises(InputError, match=r"unroll must be a whole number >= 1, got 0"):
+        sim.rollout(sim.load_plant(ROBOT), None, None, None, 10, unroll=0)
 
 
 def test_params_must_match_the_robot_oscillators():
