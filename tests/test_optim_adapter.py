@@ -60,7 +60,7 @@ def _fake_modules(calls):
         f.physics_steps = n_starts * int(round(seconds / T)) * 2
         return f
 
-    def evaluate(robot, config, seconds, seed=0, objective="forward", n_starts=16, warmup=5.0, return_outputs=False):
+    def evaluate(robot, config, seconds, seed=0, objective="forward", n_starts=16, warmup=5.0, pushes=(), return_outputs=False):
         value = 0.1 - 0.01 * float(np.mean((np.asarray(config.params.omega) - 7.0) ** 2))
         n = int(round(seconds / config.T)) + 1
         x = np.linspace(0, value, n)
