@@ -352,7 +352,7 @@ def varied(plant):
 
 
 def test_push_moves_the_robot_sideways(varied):
-    (f0, l0), (f1, l1) = varied["base"], varied["push"]
+    (_, l0), (f1, l1) = varied["base"], varied["push"]
     assert l1 - l0 > 0.005, (l0, l1)  # 0.5 N for 0.1 s to the left on a 47 g robot
     assert f1 > 0.02  # and it keeps walking
 
