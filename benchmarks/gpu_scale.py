@@ -52,7 +52,7 @@ def _peak_bytes() -> int | None:
 
 def mjx_figures(batches, seconds, repeats, remat, chunk, unroll=1):
     """Forward and gradient throughput of the objective for each batch (ascending, so the
-    process-wide peak memory after each is that batch's)."""
+    process-wide peak memory after each is that batch's). Yields each figure when measured."""
     import jax
     import jax.numpy as jnp
 
@@ -60,22 +60,22 @@ def mjx_figures(batches, seconds, repeats, remat, chunk, unroll=1):
 
     robot = robots.get_robot("hexapod3")
     params = sim._as_params(robot.gait("forward").params, jnp.float32)
-    out = []
     for batch in sorted(batches):
         f = sim.make_objective(robot, seconds, "forward", n_starts=batch, remat=remat, chunk=chunk, unroll=unroll)
         for kind, fn in (("forward", jax.jit(f)), ("gradient", jax.jit(jax.value_and_grad(f)))):
             try:
                 compile_s, best = _best_time(fn, params, repeats)
             except Exception as err:  # out of memory at the largest batches: say so and go on
-                out.append({"kind": kind, "batch": batch, "error": " ".join(str(err).split())[:240]})
-                print(f"{kind:8s} batch {batch:6d}: failed ({out[-1]['error'][:80]})", flush=True)
+                fig = {"kind": kind, "batch": batch, "error": " ".join(str(err).split())[:240]}
+                print(f"{kind:8s} batch {batch:6d}: failed ({fig['error'][:80]})", flush=True)
+                yield fig
                 continue
             rate = f.physics_steps / best
-            out.append({"kind": kind, "batch": batch, "steps_per_s": rate, "seconds_per_call": best,
-                        "compile_s": round(compile_s, 1), "peak_mem_bytes": _peak_bytes()})
+            fig = {"kind": kind, "batch": batch, "steps_per_s": rate, "seconds_per_call": best,
+                   "compile_s": round(compile_s, 1), "peak_mem_bytes": _peak_bytes()}
             print(f"{kind:8s} batch {batch:6d}: {rate / 1e6:7.3f} M steps/s  ({best * 1e3:8.1f} ms/call, "
-                  f"compile {compile_s:5.1f} s, peak {out[-1]['peak_mem_bytes']})", flush=True)
-    return out, f.plant
+                  f"compile {compile_s:5.1f} s, peak {fig['peak_mem_bytes']})", flush=True)
+            yield fig
 
 
 def mujoco_c_figures(plant, seconds, batch, threads):
@@ -178,14 +178,22 @@ def main(argv=None) -> int:
     if a.table:
         write_table()
         return 0
+    from cpgjax import robots, sim
+
     device = _device_name()
-    figs, plant = mjx_figures(a.batch, a.seconds, a.repeats, not a.no_remat, a.chunk, a.unroll)
-    c = mujoco_c_figures(plant, a.seconds, a.c_batch, a.threads) if a.c_batch else None
-    records = []
+    plant = sim.load_plant(robots.get_robot("hexapod3"))
     context = {"benchmark": "gpu_scale", "name": a.name, "horizon_s": a.seconds, "remat": not a.no_remat,
                "chunk": a.chunk, "unroll": a.unroll, "substeps": plant.substeps, "timestep_s": plant.timestep,
                "xla_flags": os.environ.get("XLA_FLAGS", ""), "label": a.label}
-    for fig in figs:
+    # MuJoCo C first (seconds on the CPU), then each MJX figure is recorded as it comes,
+    # so a run cut short by a time limit keeps what it measured.
+    c = mujoco_c_figures(plant, a.seconds, a.c_batch, a.threads) if a.c_batch else None
+    keep = (lambda recs: None) if a.no_record else record
+    if c:
+        keep([{**context, "kind": "forward", "device": f"cpu:mujoco-c-{c['threads']}-threads", "batch": c["batch"],
+               "steps_per_s": c["steps_per_s"], "peak_mem_bytes": None, "fd_gradient_s": c["fd_gradient_s"],
+               "fd_params": FD_PARAMS}])
+    for fig in mjx_figures(a.batch, a.seconds, a.repeats, not a.no_remat, a.chunk, a.unroll):
         rec = {**context, "device": device, **fig}
         if c and fig["kind"] == "gradient" and "seconds_per_call" in fig:
             # Gradients per second of the same batched objective: autodiff vs MuJoCo C central FD
@@ -193,16 +201,10 @@ def main(argv=None) -> int:
             fd_s = c["fd_gradient_s"] * fig["batch"] / c["batch"]
             rec["speedup_vs_mujoco_fd"] = fd_s / fig["seconds_per_call"]
             print(f"gradient batch {fig['batch']}: {rec['speedup_vs_mujoco_fd']:.0f}x faster than MuJoCo C central FD", flush=True)
-        records.append(rec)
-    if c:
-        records.append({**context, "kind": "forward", "device": f"cpu:mujoco-c-{c['threads']}-threads", "batch": c["batch"],
-                        "steps_per_s": c["steps_per_s"], "peak_mem_bytes": None, "fd_gradient_s": c["fd_gradient_s"],
-                        "fd_params": FD_PARAMS})
+        keep([rec])
     if not a.no_record:
-        record(records)
         write_table()
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())
