@@ -527,8 +527,8 @@ def make_objective(
       warmup: CPG-only seconds before the physics starts.
       T: CPG step, s.
       remat, chunk, truncate, unroll: see :func:`rollout`.
-      pushes: :class:`Push` es on the torso, the same in every start (a gait tuned with
-        them must keep walking when shoved).
+      pushes: shoves on the torso (:class:`Push`), the same in every start: a gait
+        tuned with them has to keep walking when pushed.
       dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
 
     Returns:
