@@ -206,5 +206,6 @@ def main(argv=None) -> int:
         write_table()
     return 0
 
+
 if __name__ == "__main__":
     sys.exit(main())

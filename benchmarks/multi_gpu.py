@@ -24,6 +24,7 @@ tool's notes say why; this script refuses to run on several GPUs without it.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import statistics
@@ -34,12 +35,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _results import record  # noqa: E402
-from optim_compare import reach  # noqa: E402
+from optim_compare import reach, target_of  # noqa: E402
 
 
 def steps_per_second(history: list[dict]) -> float:
     """Median over iterations after the first of that iteration's steps over its time."""
-    per = [(b["sim_steps"] - a["sim_steps"]) / b["seconds"] for a, b in zip(history, history[1:])]
+    per = [(b["sim_steps"] - a["sim_steps"]) / b["seconds"] for a, b in itertools.pairwise(history)]
     if not per:
         raise SystemExit("the run needs at least 2 iterations to time one without compilation")
     return statistics.median(per)
@@ -86,9 +87,7 @@ def main(argv=None) -> int:
         print(f"{n} device(s): {runs[-1]['steps_per_s'] / 1e6:.3f} M steps/s, best {outcome.best_value:.5g}, "
               f"{total:.0f} s in all", file=sys.stderr, flush=True)
 
-    best_any = max(r["outcome"].best_value for r in runs)
-    start = runs[0]["outcome"].start_value
-    target = 0.9 * best_any if best_any > 0 else start + 0.9 * (best_any - start)
+    target = target_of(max(r["outcome"].best_value for r in runs), runs[0]["outcome"].start_value)
     one = next((r["steps_per_s"] for r in runs if r["n"] == 1), None)
     records = []
     for r in runs:

@@ -36,6 +36,12 @@ from _results import record  # noqa: E402
 METHODS = ("gradient", "cmaes", "random")
 
 
+def target_of(best_any: float, start_value: float) -> float:
+    """90 % of the best (a distance, > 0); for a cost-like objective (<= 0, e.g. the
+    CPG-only ones) 90 % of the way from the start gait to the best instead."""
+    return 0.9 * best_any if best_any > 0 else start_value + 0.9 * (best_any - start_value)
+
+
 def reach(history: list[dict], target: float) -> tuple[int | None, float | None]:
     """Simulator steps and wall seconds when best-so-far first reaches ``target``. The
     first iteration's time includes compilation (or a cache load); it is counted at the
@@ -85,10 +91,7 @@ def main(argv=None) -> int:
             print(f"{method} seed {seed}: best {o.best_value:.5g} (start {o.start_value:.5g}) in {total:.0f} s", file=sys.stderr)
 
     best_any = max(r["outcome"].best_value for r in runs)
-    start_value = runs[0]["outcome"].start_value
-    # 90 % of the best (a distance, > 0); for a cost-like objective (<= 0, e.g. the CPG-only
-    # ones) 90 % of the way from the start gait to the best instead.
-    target = 0.9 * best_any if best_any > 0 else start_value + 0.9 * (best_any - start_value)
+    target = target_of(best_any, runs[0]["outcome"].start_value)
     iter_s = {m: [line["seconds"] for r in runs if r["method"] == m for line in r["history"][1:]] for m in a.methods}
     steps_per_iter = {r["method"]: r["history"][0]["sim_steps"] for r in runs}
     # Wall time per counted step; with each method's own population the step counts differ.

@@ -456,6 +456,10 @@ def _as_params(params: CPGParams, dtype) -> CPGParams:
     return CPGParams(*(jnp.asarray(a, dtype) for a in params))
 
 
+def _as_events(events: Events | None, dtype) -> Events | None:
+    return None if events is None else jax.tree.map(lambda a: jnp.asarray(a, dtype), events)
+
+
 def default_init(robot: Robot, objective: str) -> CPGState:
     """Initial CPG state for an objective when none is given: the robot's gait of the
     same name (forward, backward, cw, ccw), i.e. phases on its locked pattern."""
@@ -549,9 +553,7 @@ def make_objective(
     init = CPGState(*(jnp.asarray(a, dtype) for a in init))
     shifts = phase_shifts(seed, n_starts, dtype)
     pick = objectives.OBJECTIVES[objective]
-    events = build_events(plant, n_steps, pushes)
-    if events is not None:
-        events = jax.tree.map(lambda a: jnp.asarray(a, dtype), events)
+    events = _as_events(build_events(plant, n_steps, pushes), dtype)
 
     def with_shifts(params: CPGParams, start_shifts):
         outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
@@ -621,8 +623,7 @@ def evaluate(
     dtype = jnp.float32 if not jax.config.jax_enable_x64 else jnp.float64
     params = _as_params(config.params, dtype)
     init = CPGState(*(jnp.asarray(a, dtype) for a in config.init))
-    if events is not None:
-        events = jax.tree.map(lambda a: jnp.asarray(a, dtype), events)
+    events = _as_events(events, dtype)
     mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm, objective)
     result = {k: float(v) for k, v in mean.items()}
     result["fell_fraction"] = result.pop("fell")
