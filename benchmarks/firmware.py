@@ -26,7 +26,7 @@ KEYS = ("host_max_err_rad", "avr_max_err_rad", "host_avr_max_diff_rad", "avr_cyc
 
 
 def _avr_gcc_version() -> str:
-    return subprocess.run(["avr-gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    return subprocess.run(["avr-gcc", "--version"], check=False, capture_output=True, text=True).stdout.splitlines()[0]
 
 
 def main() -> None:

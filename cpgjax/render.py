@@ -80,7 +80,7 @@ def write_video(frames: np.ndarray, path: str | Path, fps: float) -> None:
     cmd = [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}",
            "-i", "-", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-movflags", "+faststart", str(tmp)]
     try:
-        proc = subprocess.run(cmd, input=frames.tobytes(), capture_output=True)
+        proc = subprocess.run(cmd, check=False, input=frames.tobytes(), capture_output=True)
         if proc.returncode != 0:
             raise RuntimeError(f"ffmpeg failed: {proc.stderr.decode(errors='replace').strip()}")
         os.replace(tmp, path)

@@ -80,7 +80,7 @@ def test_bad_params_file_exit_2_and_nothing_written(tmp_path):
     bad.write_text(json.dumps(data))
     csv = tmp_path / "out.csv"
     proc = subprocess.run(
-        [sys.executable, "-m", "cpgjax", "simulate", "--params", str(bad), "--seconds", "1", "--csv", str(csv)],
+        [sys.executable, "-m", "cpgjax", "simulate", "--params", str(bad), "--seconds", "1", "--csv", str(csv)], check=False,
         capture_output=True, text=True,
     )
     assert proc.returncode == 2

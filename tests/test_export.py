@@ -22,7 +22,7 @@ HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffp-con
 
 
 def _cli(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "cpgjax", *args], cwd=cwd, capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "cpgjax", *args], check=False, cwd=cwd, capture_output=True, text=True)
 
 
 @pytest.fixture(scope="module")
@@ -156,7 +156,7 @@ def test_header_compiles_alone_and_declares_everything(hexapod_check, tmp_path):
     src = tmp_path / "use.c"
     src.write_text('#define CPG_GAITS_DATA\n#include "cpg_gaits.h"\nint main(void) { return (int)cpg_gaits[0].a_r - 2; }\n')
     subprocess.run(["gcc", *HOST_CFLAGS, "-I", str(out), str(src), "-o", str(tmp_path / "use")], check=True)
-    assert subprocess.run([str(tmp_path / "use")]).returncode == 0
+    assert subprocess.run([str(tmp_path / "use")], check=False).returncode == 0
 
 
 def test_avr_tables_are_in_flash(hexapod_check, tmp_path):

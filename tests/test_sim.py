@@ -270,7 +270,7 @@ def test_a_wheel_ships_every_package_and_model():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "cpgjax", *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    return subprocess.run([sys.executable, "-m", "cpgjax", *args], check=False, cwd=ROOT, capture_output=True, text=True, timeout=600)
 
 
 def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):

@@ -140,7 +140,7 @@ def test_cli_grad_matches_finite_differences_of_cli_evaluate(tmp_path, checked):
     common = ("--robot", "hexapod3", "--seconds", str(SECONDS), "--starts", str(STARTS), "--seed", "0", "--json")
 
     def cli(*args):
-        r = subprocess.run([sys.executable, "-m", "cpgjax", *args], cwd=ROOT, capture_output=True, text=True, timeout=900)
+        r = subprocess.run([sys.executable, "-m", "cpgjax", *args], check=False, cwd=ROOT, capture_output=True, text=True, timeout=900)
         assert r.returncode == 0, r.stderr
         return json.loads(r.stdout.strip().splitlines()[-1])
 

@@ -45,7 +45,7 @@ def _tool(name: str, package: str) -> str:
 
 def _run(cmd: list[str], what: str, cwd: Path, timeout: float = 300) -> str:
     try:
-        proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+        proc = subprocess.run(cmd, check=False, cwd=cwd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         raise FirmwareCheckError(f"{what} did not finish in {timeout:g} s") from None
     if proc.returncode != 0:
