@@ -12,6 +12,7 @@ relative to the working directory.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import tomllib
@@ -439,32 +440,33 @@ def make_method(job: Job, space, iterations: int):
     return random_search.make(space)
 
 
-def prepare_output(out: Path, resume: bool, force: bool) -> None:
-    """Refuse to overwrite a previous run unless asked to continue it or replace it."""
+def check_output(out: Path, resume: bool, force: bool) -> None:
+    """The checks of :func:`prepare_output` that need no lock and write nothing."""
     if resume and force:
         raise JobError("--resume and --force contradict each other: continue the run or replace it, not both")
     if out.exists() and not out.is_dir():
         raise JobError(f"{out}: output path exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not (resume or force):
+
+
+def prepare_output(out: Path, resume: bool, force: bool) -> None:
+    """Refuse to overwrite a previous run unless asked to continue it or replace it.
+    Called holding the folder's lock (:mod:`cpgjax.runlock`), whose file does not count,
+    so it also clears what a killed writer left: half-written temporaries."""
+    from cpgjax import runlock
+
+    check_output(out, resume, force)
+    if out.exists() and any(p.name != runlock.LOCK for p in out.iterdir()) and not (resume or force):
         raise JobError(f"{out}: output folder exists and is not empty; pass --resume to continue it or --force to overwrite it")
     if force:
         for name in OUTPUTS:
             (out / name).unlink(missing_ok=True)
     out.mkdir(parents=True, exist_ok=True)
+    for name in OUTPUTS:  # atomic writes' temporaries (cpgjax._io), left by a kill
+        for tmp in out.glob(f".{name}.*.tmp"):
+            tmp.unlink(missing_ok=True)
 
 
-def run_job(
-    job: Job,
-    out: str | Path | None = None,
-    *,
-    iterations: int | None = None,
-    resume: bool = False,
-    force: bool = False,
-    method: str | None = None,
-    callback: Callable | None = None,
-    plots: bool = True,
-    mesh=None,
-) -> JobOutcome:
+def run_job(job: Job, out: str | Path | None = None, **kwargs) -> JobOutcome:
     """Run a job end to end: search, checkpoints, ``best.json``, ``summary.json`` and figures.
 
     Args:
@@ -474,14 +476,37 @@ def run_job(
         prefix of the full one).
       method: override the job's method (same budget, same objective).
       callback: called with each iteration's :class:`~cpgjax.optim.Progress`.
+      stop: asked between iterations; true checkpoints and raises
+        :class:`~cpgjax.optim.harness.Stopped` (the CLI's SIGINT/SIGTERM).
       mesh: device mesh (default: all devices).
+
+    The output folder is locked for the run (:mod:`cpgjax.runlock`): a second run into
+    it is refused, naming the process that holds it.
     """
+    with contextlib.ExitStack() as held:  # the folder's lock, until the run returns or raises
+        return _run_job(job, out, held=held, **kwargs)
+
+
+def _run_job(
+    job: Job,
+    out: str | Path | None = None,
+    *,
+    held: contextlib.ExitStack,
+    iterations: int | None = None,
+    resume: bool = False,
+    force: bool = False,
+    method: str | None = None,
+    callback: Callable | None = None,
+    stop: Callable[[], bool] | None = None,
+    plots: bool = True,
+    mesh=None,
+) -> JobOutcome:
     import json
 
     import jax
     import numpy as np
 
-    from cpgjax import network
+    from cpgjax import network, runlock
     from cpgjax._io import atomic_write_text
     from cpgjax.optim import harness, report
     from cpgjax.optim.space import decode, encode, values
@@ -499,15 +524,18 @@ def run_job(
     if job.population % mesh.size:
         raise JobError(f"{job.source}: key 'population' = {job.population} must be a multiple of the {mesh.size} devices it is sharded over")
     m = make_method(job, space, planned)
-    prepare_output(out, resume, force)
     store = harness.RunStore(out)
+    if store.writer:  # with several processes only process 0 touches the folder
+        check_output(out, resume, force)
+        held.enter_context(runlock.hold(out))
+        prepare_output(out, resume, force)
     if store.writer:
         atomic_write_text(out / "job.json", json.dumps({"source": job.source, **job.raw}, indent=1) + "\n")
     start_z = encode(space, start.params)
     result = harness.search(
         m, space, objective, start_z,
         population=job.population, iterations=n_iter, seed=job.seed, store=store, resume=resume,
-        fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback,
+        fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback, stop=stop,
     )
     best_params = CPGParams(*(np.asarray(a, float) for a in jax.device_get(decode(space, result.best_z))))
     best = start.replace(params=best_params, init=locked_init(start, best_params, objective.warmup))

@@ -607,7 +607,9 @@ def evaluate(
     Returns:
       dict with forward_m, lateral_m, yaw_rad, energy_j, cost_of_transport (means over
       starts), fell (any start fell), fell_fraction, objective, objective_name,
-      physics_steps (simulator steps this evaluation took), n_starts, seconds, seed;
+      physics_steps (simulator steps this evaluation took), n_starts, seconds, seed,
+      diverged_starts (starts whose simulator state turned NaN or inf) and diverged
+      (any did, or a metric is not finite: the metrics are then no score);
       with ``return_outputs`` also ``outputs`` (SimOut of numpy arrays, one per start).
     """
     _check_objective(objective)
@@ -630,11 +632,20 @@ def evaluate(
     result["fell"] = bool(np.any(np.asarray(per["fell"])))
     result.update(objective_name=objective, physics_steps=int(n_starts * n_steps * plant.substeps),
                   n_starts=n_starts, seconds=float(seconds), seed=int(seed))
-    if not all(np.isfinite(v) for k, v in result.items() if isinstance(v, float)):
-        result["nan"] = True
+    result["diverged_starts"] = _diverged_starts(outs)
+    result["diverged"] = result["diverged_starts"] > 0 or not all(np.isfinite(v) for v in result.values() if isinstance(v, float))
     if return_outputs:
         result["outputs"] = jax.tree.map(np.asarray, outs)
     return result
+
+
+def _diverged_starts(outs: SimOut) -> int:
+    """Starts whose recorded state (positions, torso pose) holds a NaN or inf."""
+    n = outs.qpos.shape[0]
+    ok = np.ones(n, bool)
+    for a in (outs.qpos, outs.pos, outs.up_z):
+        ok &= np.all(np.isfinite(np.asarray(a).reshape(n, -1)), axis=1)
+    return int(np.sum(~ok))
 
 
 def grad(robot: Robot, config: CPGConfig, seconds: float, seed: int = 0, objective: str = "forward",

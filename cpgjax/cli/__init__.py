@@ -24,6 +24,7 @@ COMMAND_MODULES = (
 )
 
 EXIT_USAGE = 2
+EXIT_FAILED = 3  # the input was fine but the computation gave no result: docs/optimize.md, docs/sim.md
 
 
 class _Parser(argparse.ArgumentParser):

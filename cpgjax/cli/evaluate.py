@@ -74,6 +74,8 @@ def run(args) -> int:
         warmup=args.warmup, pushes=[_push(t) for t in args.push],
         perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb], return_outputs=want,
     )
+    if result["diverged"]:
+        return _diverged(robot, config, args, result)
     if want:
         outputs = result.pop("outputs")
         plant = sim.load_plant(robot, float(config.T))
@@ -86,3 +88,21 @@ def run(args) -> int:
     result = {"robot": robot.name, "source": config.name or args.params, **result}
     sys.stdout.write(json.dumps(result) + "\n")
     return 0
+
+
+def _diverged(robot, config, args, result: dict) -> int:
+    """A simulation that blew up has no score: JSON with ``diverged`` true and null for
+    every non-finite number (``objective`` included), one line on stderr, exit code 3,
+    and no --save or --video file."""
+    import math
+
+    from cpgjax.cli import EXIT_FAILED
+
+    result.pop("outputs", None)
+    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in result.items()}
+    clean["objective"] = None
+    sys.stdout.write(json.dumps({"robot": robot.name, "source": config.name or args.params, **clean}) + "\n")
+    print(f"cpgjax evaluate: error: the simulation diverged (NaN or inf state in {result['diverged_starts']} of "
+          f"{result['n_starts']} starts): no score; the model or the gait is unstable (timestep, stiffness, gains)",
+          file=sys.stderr)
+    return EXIT_FAILED

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
+from cpgjax.cli import EXIT_FAILED
 from cpgjax.errors import InputError
 
 
@@ -37,15 +39,55 @@ def add_parser(sub):
     return p
 
 
-def _distributed(job) -> None:
-    """Several hosts: jax.distributed reads the coordinator from the environment (or a cluster manager)."""
+def _distributed(job) -> bool:
+    """Several processes: jax.distributed from the environment (cpgjax.cluster)."""
     if job.distributed or os.environ.get("CPGJAX_DISTRIBUTED") == "1":
-        import jax
+        from cpgjax import cluster
 
-        try:
-            jax.distributed.initialize()
-        except (RuntimeError, ValueError) as err:
-            raise InputError(f"{job.source}: key 'distributed': jax.distributed.initialize failed ({err})") from None
+        cluster.initialize(job.source)
+        return cluster.processes()[1] > 1
+    return False
+
+
+class _Signals:
+    """SIGINT and SIGTERM during a run. Alone, the first asks the search to checkpoint
+    and stop between iterations; a second, or any with several processes (they must
+    stop together or not at all), stops at once: the last checkpoint is whole anyway."""
+
+    def __init__(self):
+        self.signum = None
+        self.at_once = False
+
+    def __call__(self, signum, frame):
+        again = self.signum is not None
+        self.signum = self.signum or signum
+        if again or self.at_once:
+            raise KeyboardInterrupt
+
+    def requested(self) -> bool:
+        return self.signum is not None
+
+    def install(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self)
+
+    def exit_code(self) -> int:
+        return 128 + int(self.signum or signal.SIGINT)  # 130 SIGINT, 143 SIGTERM
+
+    def name(self) -> str:
+        return signal.Signals(self.signum or signal.SIGINT).name
+
+
+def _peer_failed(err, out, processes: tuple[int, int]) -> None:
+    """A collective failed with several processes: another one died. Say so on one line
+    and leave now: jax.distributed's exit barrier would wait for the dead process, then
+    abort this one with a stack trace."""
+    first = " ".join(str(err).split())[:200]
+    print(f"cpgjax optimize: error: process {processes[0]} of {processes[1]}: a collective with the other processes failed "
+          f"({first}); another process has probably died. The last checkpoint in {out} is whole: "
+          "run every process again with --resume", file=sys.stderr, flush=True)
+    sys.stdout.flush()
+    os._exit(EXIT_FAILED)
 
 
 def run(args) -> int:
@@ -53,10 +95,12 @@ def run(args) -> int:
 
     if args.resume and args.force:
         raise InputError("--resume and --force contradict each other")
+    signals = _Signals()
+    signals.install()
     job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed)
     if args.cache_dir or job.cache_dir:
         cache.enable(args.cache_dir or job.cache_dir)
-    _distributed(job)
+    signals.at_once = several = _distributed(job)
     bar = None
     callback = None
     if not args.no_progress:
@@ -69,8 +113,30 @@ def run(args) -> int:
             bar.set_postfix_str(f"best {p.best:.4g}  {p.steps_per_s:,.0f} steps/s" + (f"  restarted {p.n_bad}" if p.n_bad else ""), refresh=False)
             bar.update(1)
 
+    import jax
+
+    from cpgjax.optim.harness import Stopped
+
+    out = args.out or job.output
     try:
-        outcome = jobs.run_job(job, args.out, iterations=args.iterations, resume=args.resume, force=args.force, method=args.method, callback=callback)
+        outcome = jobs.run_job(job, args.out, iterations=args.iterations, resume=args.resume, force=args.force, method=args.method,
+                               callback=callback, stop=signals.requested)
+    except Stopped as stopped:
+        print(f"cpgjax optimize: interrupted by {signals.name()}: stopped after iteration {stopped.iteration} of {stopped.iterations}, "
+              f"checkpoint saved in {out}; continue with --resume", file=sys.stderr)
+        return signals.exit_code()
+    except KeyboardInterrupt:
+        if not signals.requested():
+            raise
+        print(f"cpgjax optimize: interrupted by {signals.name()}: stopped at once; the last checkpoint in {out} is whole, "
+              "continue with --resume", file=sys.stderr)
+        return signals.exit_code()
+    except jax.errors.JaxRuntimeError as err:
+        if several:
+            from cpgjax import cluster
+
+            _peer_failed(err, out, cluster.processes())
+        raise
     finally:
         if bar is not None:
             bar.close()

@@ -8,6 +8,12 @@ computes the same iterations as one that was never interrupted (same backend).
 Devices: the population axis is sharded over a 1-D mesh of all JAX devices (all
 hosts' devices once ``jax.distributed`` is initialised). Members are independent
 in the objective, so sharding changes where they are computed, not what.
+
+Faults: a state entry that turns NaN or inf (where the method's fresh ``init`` state is
+finite) restarts its member, or the whole method when the entry is shared (CMA-ES's
+distribution), and the log line counts it with the method's own restarts; SIGKILL at any
+moment leaves the checkpoint and the log readable, and ``stop`` (a signal, asked by the
+CLI) checkpoints the last whole iteration before the loop raises :class:`Stopped`.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import functools
 import io
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any, Callable, NamedTuple
@@ -31,6 +38,7 @@ from cpgjax.optim.objective import Objective
 from cpgjax.optim.space import Space, decode, sample_uniform
 
 AXIS = "pop"
+_REPAIR = 0x5EED  # folded into an iteration's key for the restarts' draws
 LOG = "log.jsonl"
 CHECKPOINT = "checkpoint.npz"
 CHECKPOINT_FORMAT = "cpgjax.checkpoint/1"
@@ -58,8 +66,17 @@ class Progress(NamedTuple):
     def log_line(self, method: str) -> dict:
         line = {"iteration": self.iteration, "method": method, **{k: getattr(self, k) for k in self._fields if k not in ("iteration", "iterations")}}
         if self.n_bad:
-            line["note"] = f"{self.n_bad} member(s) had a non-finite value or gradient and were restarted"
+            line["note"] = f"{self.n_bad} member(s) had a non-finite value, gradient or state and were restarted"
         return line
+
+
+class Stopped(Exception):
+    """The search stopped on request (``stop()`` returned true) after checkpointing
+    ``iteration`` whole iterations; ``--resume`` continues from there."""
+
+    def __init__(self, iteration: int, iterations: int):
+        super().__init__(f"stopped after iteration {iteration} of {iterations}")
+        self.iteration, self.iterations = iteration, iterations
 
 
 class Result(NamedTuple):
@@ -165,24 +182,70 @@ def place(state: SearchState, shardings: SearchState) -> SearchState:
     return jax.tree.map(one, state, shardings)
 
 
+def _corrupt(leaf, fresh_leaf):
+    """Entries that are NaN or inf where a fresh state's are finite (a method may keep
+    infinities on purpose: evosax starts its best fitness at inf)."""
+    if not jnp.issubdtype(jnp.result_type(leaf), jnp.inexact):
+        return jnp.zeros(jnp.shape(leaf), bool)
+    return ~jnp.isfinite(leaf) & jnp.isfinite(fresh_leaf)
+
+
+def repair_state(method: Method, space: Space, population: int, mstate, best_z, key) -> tuple[Any, jax.Array]:
+    """Restart what turned non-finite in a method's state, for any method's pytree.
+
+    The replacement is ``method.init`` on a fresh population (member 0 at the best point
+    so far, the others uniform). With per-member state (``method.member_state``) a bad
+    entry in a leaf with a leading population axis restarts that member's rows of every
+    such leaf; a bad entry anywhere else (or in a method whose state is one distribution)
+    restarts the whole state. Returns the state and how many members were restarted."""
+    leaves, treedef = jax.tree.flatten(mstate)
+    z = sample_uniform(space, key, population).astype(best_z.dtype).at[0].set(best_z)
+    fresh = jax.tree.leaves(method.init(jax.random.fold_in(key, 1), z))
+    per_member = [method.member_state and jnp.ndim(a) >= 1 and jnp.shape(a)[0] == population for a in leaves]
+    member_bad = jnp.zeros((population,), bool)
+    shared_bad = jnp.zeros((), bool)
+    for a, b, mine in zip(leaves, fresh, per_member):
+        bad = _corrupt(a, b)
+        if mine:
+            member_bad = member_bad | jnp.any(bad.reshape(population, -1), axis=1)
+        else:
+            shared_bad = shared_bad | jnp.any(bad)
+    redo = member_bad | shared_bad
+
+    def pick(a, b, mine):
+        if mine:
+            return jnp.where(redo.reshape((population,) + (1,) * (jnp.ndim(a) - 1)), b, a)
+        return jnp.where(shared_bad, b, a)
+
+    repaired = [pick(a, b, mine) for a, b, mine in zip(leaves, fresh, per_member)]
+    return jax.tree.unflatten(treedef, repaired), jnp.sum(redo).astype(jnp.int32)
+
+
 def make_step(method: Method, evaluator: Evaluator | Callable[[tuple], Evaluator], seed: int,
-              shardings: SearchState | None = None, args: tuple | None = None) -> Callable:
+              shardings: SearchState | None = None, args: tuple | None = None,
+              space: Space | None = None, population: int | None = None) -> Callable:
     """``step(state, i)``: one jitted iteration. With ``args``, ``evaluator`` is a
     function of them (``args -> Evaluator``) and they enter the compiled program as
-    arguments, not constants: the simulator's start phases, which the seed sets."""
+    arguments, not constants: the simulator's start phases, which the seed sets.
+    With ``space`` and ``population``, non-finite state is restarted (:func:`repair_state`)."""
     _, _, k_iter = _keys(seed)
 
     @functools.partial(jax.jit, out_shardings=None if shardings is None else (shardings, None))
     def _step(state: SearchState, i, a, key):
         ev_fn = evaluator if args is None else evaluator(a)
-        mstate, ev = method.step(state.method, jax.random.fold_in(key, i), ev_fn)
+        k_step = jax.random.fold_in(key, i)
+        mstate, ev = method.step(state.method, k_step, ev_fn)
         k = jnp.argmax(ev.f)
-        better = ev.f[k] > state.best_f
+        better = (ev.f[k] > state.best_f) & jnp.all(jnp.isfinite(ev.z[k]))
         best_z = jnp.where(better, ev.z[k], state.best_z)
         best_f = jnp.where(better, ev.f[k], state.best_f)
+        n_bad = ev.n_bad
+        if space is not None:
+            mstate, n_reset = repair_state(method, space, population, mstate, best_z, jax.random.fold_in(k_step, _REPAIR))
+            n_bad = n_bad + n_reset
         ok = jnp.isfinite(ev.f)
         f_mean = jnp.sum(jnp.where(ok, ev.f, 0.0)) / jnp.maximum(jnp.sum(ok), 1)
-        stats = {"f_max": ev.f[k], "f_mean": f_mean, "n_bad": ev.n_bad}
+        stats = {"f_max": ev.f[k], "f_mean": f_mean, "n_bad": n_bad}
         return SearchState(mstate, best_z, best_f), stats
 
     a = () if args is None else tuple(args)
@@ -196,16 +259,18 @@ def make_step(method: Method, evaluator: Evaluator | Callable[[tuple], Evaluator
 
 
 def build_step(method: Method, space: Space, objective: Objective, seed: int, mesh: Mesh | None = None,
-               shardings: SearchState | None = None) -> Callable:
+               shardings: SearchState | None = None, population: int | None = None) -> Callable:
     """The search's jitted iteration for an objective: its ``args`` (if any) are passed
-    as arguments of the compiled program, so seeds that differ only there share it."""
+    as arguments of the compiled program, so seeds that differ only there share it.
+    With ``population``, the step restarts non-finite state (:func:`repair_state`)."""
+    repair = {} if population is None else {"space": space, "population": population}
     if objective.fn_args is None:
-        return make_step(method, make_evaluator(space, objective, mesh), seed, shardings)
+        return make_step(method, make_evaluator(space, objective, mesh), seed, shardings, **repair)
     args = tuple(objective.args)
     if mesh is not None:  # replicated on every device, like the method's own state
         whole = NamedSharding(mesh, PartitionSpec())
         args = tuple(place(a, jax.tree.map(lambda _: whole, a)) for a in args)
-    return make_step(method, lambda a: make_evaluator(space, objective, mesh, a), seed, shardings, args=args)
+    return make_step(method, lambda a: make_evaluator(space, objective, mesh, a), seed, shardings, args=args, **repair)
 
 
 def _host(x) -> np.ndarray:
@@ -260,8 +325,15 @@ class RunStore:
         if not self.writer:
             return
         self.folder.mkdir(parents=True, exist_ok=True)
-        with open(self.log_path, "a") as f:
-            f.write(json.dumps(line) + "\n")
+        # One write(2) of the whole line: a kill lands before or after it, so the file
+        # never holds part of a line (short of a full disk, which read_log survives).
+        data = (json.dumps(line) + "\n").encode()
+        fd = os.open(self.log_path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        try:
+            if os.write(fd, data) != len(data):
+                raise OSError(f"{self.log_path}: short write")
+        finally:
+            os.close(fd)
 
     def save_checkpoint(self, state: SearchState, meta: dict) -> None:
         leaves = [_host(x) for x in jax.tree.leaves(state)]
@@ -307,9 +379,13 @@ def search(
     checkpoint_every: int = 1,
     mesh: Mesh | None = None,
     callback: Callable[[Progress], None] | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> Result:
     """Run ``iterations`` iterations of ``method`` (counted from the start, so a resumed
-    run stops at the same place an uninterrupted one does)."""
+    run stops at the same place an uninterrupted one does).
+
+    ``stop``: asked before each iteration and after the last; when it says true the
+    search checkpoints its last whole iteration and raises :class:`Stopped`."""
     if mesh is not None and population % mesh.size:
         raise JobError(f"population {population} is not a multiple of the {mesh.size} devices")
     if fingerprint is not None:
@@ -332,8 +408,10 @@ def search(
     if mesh is not None:
         shardings = state_shardings(method, state, population, mesh)
         state = place(state, shardings)
-    step = build_step(method, space, objective, seed, mesh, shardings)
+    step = build_step(method, space, objective, seed, mesh, shardings, population)
+    saved = done
     for i in range(done, iterations):
+        _stop_if_asked(stop, store, state, i, saved, iterations, fingerprint)
         t0 = time.perf_counter()
         state, stats = step(state, jnp.int32(i))
         stats = {k: _host(v) for k, v in stats.items()}
@@ -356,8 +434,10 @@ def search(
             store.append_log(line)
             if (i + 1) % checkpoint_every == 0 or i + 1 == iterations:
                 store.save_checkpoint(state, {"iteration": i + 1, "fingerprint": fingerprint})
+                saved = i + 1
         if callback is not None:
             callback(progress)
+    _stop_if_asked(stop, store, state, max(iterations, done), saved, iterations, fingerprint)
     return Result(
         best_z=_host(state.best_z),
         best_f=float(_host(state.best_f)),
@@ -366,3 +446,15 @@ def search(
         history=history,
         resumed_from=resumed_from,
     )
+
+
+def _stop_if_asked(stop, store: RunStore | None, state: SearchState, done: int, saved: int, iterations: int,
+                   fingerprint: dict | None) -> None:
+    """Between iterations: on request, checkpoint the ``done`` whole iterations (unless
+    the last checkpoint has them) and raise :class:`Stopped`. Any method's state is
+    one pytree, so there is nothing method-specific to save."""
+    if stop is None or not stop():
+        return
+    if store is not None and saved != done:
+        store.save_checkpoint(state, {"iteration": done, "fingerprint": fingerprint})
+    raise Stopped(done, iterations)
