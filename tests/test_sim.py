@@ -283,6 +283,7 @@ def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):
     assert out["objective"] == out["forward_m"]
     assert out["forward_m"] > 0.01  # about 3.6 cm/s once warmed up
     assert out["fell"] is False
+    assert out["diverged"] is False and out["diverged_starts"] == 0
     assert out["physics_steps"] == 2 * 50 * 2
     again = json.loads(_cli(*args).stdout.strip().splitlines()[-1])
     assert again["objective"] == out["objective"]

@@ -234,15 +234,18 @@ def make_step(method: Method, evaluator: Evaluator | Callable[[tuple], Evaluator
     def _step(state: SearchState, i, a, key):
         ev_fn = evaluator if args is None else evaluator(a)
         k_step = jax.random.fold_in(key, i)
-        mstate, ev = method.step(state.method, k_step, ev_fn)
+        mstate, n_before = state.method, 0
+        if space is not None:  # what came in (a checkpoint, the last step) is repaired before the method sees it
+            mstate, n_before = repair_state(method, space, population, mstate, state.best_z, jax.random.fold_in(k_step, _REPAIR))
+        mstate, ev = method.step(mstate, k_step, ev_fn)
         k = jnp.argmax(ev.f)
         better = (ev.f[k] > state.best_f) & jnp.all(jnp.isfinite(ev.z[k]))
         best_z = jnp.where(better, ev.z[k], state.best_z)
         best_f = jnp.where(better, ev.f[k], state.best_f)
-        n_bad = ev.n_bad
-        if space is not None:
-            mstate, n_reset = repair_state(method, space, population, mstate, best_z, jax.random.fold_in(k_step, _REPAIR))
-            n_bad = n_bad + n_reset
+        n_bad = ev.n_bad + n_before
+        if space is not None:  # and what the step made, so that no checkpoint holds it
+            mstate, n_after = repair_state(method, space, population, mstate, best_z, jax.random.fold_in(k_step, _REPAIR + 1))
+            n_bad = n_bad + n_after
         ok = jnp.isfinite(ev.f)
         f_mean = jnp.sum(jnp.where(ok, ev.f, 0.0)) / jnp.maximum(jnp.sum(ok), 1)
         stats = {"f_max": ev.f[k], "f_mean": f_mean, "n_bad": n_bad}
