@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _jobs import write_job
+from _jobs import TINY_JOB, write_job
 
 from cpgjax import gaits, jobs, network
 from cpgjax.optim import harness
@@ -26,17 +26,10 @@ OMEGA_INF = 11.5  # this, inf above
 
 
 def _space_and_method(method: str, iterations: int = 12):
-    job = jobs.for_method(jobs.load(write_job_text()), method)
+    text = TINY_JOB.format(objective="track", method=method, population=POPULATION, iterations=iterations, checkpoint_every=1)
+    job = jobs.for_method(jobs.loads(text), method)
     space = jobs.make_space(job, START)
     return space, jobs.make_method(job, space, iterations)
-
-
-def write_job_text():
-    import tempfile
-    from pathlib import Path
-
-    folder = Path(tempfile.mkdtemp())
-    return write_job(folder, population=POPULATION)
 
 
 def _track_with_fault(where: str, on: bool = True) -> Objective:
@@ -174,3 +167,52 @@ def test_a_corrupted_checkpoint_state_is_restarted_logged_and_the_run_ends_finit
     assert lines[4]["n_bad"] >= 1 and "state" in lines[4]["note"]
     assert r.summary["restarted_members"] >= 1
     assert np.isfinite(r.best_value) and all(np.isfinite(line["f_max"]) for line in lines[5:])
+
+
+# A model made unstable on purpose: stiff position servos (kp 1e7 N m/rad) on links of a
+# gram, explicit Euler at 5 ms: the servo's step response grows by orders of magnitude a
+# step and the state overflows to inf, then NaN, within the first CPG steps.
+UNSTABLE_MJCF = """
+<mujoco model="unstable">
+  <option timestep="0.005" iterations="1" ls_iterations="4" integrator="Euler"><flag eulerdamp="disable"/></option>
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1"/>
+    <body name="torso" pos="0 0 0.05">
+      <freejoint/>
+      <geom type="box" size="0.03 0.02 0.01" mass="0.02"/>
+      <body name="m"><joint name="middle" axis="1 0 0"/><geom name="foot_m" type="sphere" size="0.005" pos="0 0 -0.04" mass="0.001"/></body>
+      <body name="l" pos="0 0.02 0"><joint name="left" axis="0 0 1"/><geom type="sphere" size="0.005" pos="0.02 0.02 0" mass="0.001"/></body>
+      <body name="r" pos="0 -0.02 0"><joint name="right" axis="0 0 1"/><geom type="sphere" size="0.005" pos="0.02 -0.02 0" mass="0.001"/></body>
+    </body>
+  </worldbody>
+  <contact><pair geom1="foot_m" geom2="floor"/></contact>
+  <actuator>
+    <position name="middle" joint="middle" kp="1e7"/>
+    <position name="left" joint="left" kp="1e7"/>
+    <position name="right" joint="right" kp="1e7"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def test_cli_evaluate_reports_a_diverged_simulation_not_a_score(tmp_path, monkeypatch, capsys):
+    from cpgjax import robots
+    from cpgjax.cli import EXIT_FAILED, main
+
+    path = tmp_path / "unstable.xml"
+    path.write_text(UNSTABLE_MJCF)
+    robot = robots.Robot(name="unstable", mjcf=str(path), joints=tuple(robots.JointMap(j, j) for j in ("middle", "left", "right")),
+                         torso="torso", gaits=gaits.GAITS, gait_fn=gaits.hexapod_gait)
+    monkeypatch.setitem(robots.ROBOTS, "unstable", robot)
+    save = tmp_path / "run.npz"
+    rc = main(["evaluate", "--robot", "unstable", "--gait", "forward", "--seconds", "0.1", "--starts", "2",
+               "--warmup", "0", "--json", "--save", str(save)])
+    out, err = capsys.readouterr()
+    assert rc == EXIT_FAILED == 3
+    result = json.loads(out.strip().splitlines()[-1])  # strict JSON: no NaN literals
+    assert result["diverged"] is True and result["diverged_starts"] == 2
+    assert result["objective"] is None and result["forward_m"] is None
+    lines = [line for line in err.splitlines() if line.startswith("cpgjax")]
+    assert lines == ["cpgjax evaluate: error: the simulation diverged (NaN or inf state in 2 of 2 starts): no score; "
+                     "the model or the gait is unstable (timestep, stiffness, gains)"]
+    assert not save.exists()
