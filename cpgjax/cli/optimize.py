@@ -39,14 +39,25 @@ def add_parser(sub):
     return p
 
 
-def _distributed(job) -> bool:
-    """Several processes: jax.distributed from the environment (cpgjax.cluster)."""
-    if job.distributed or os.environ.get("CPGJAX_DISTRIBUTED") == "1":
-        from cpgjax import cluster
+def _distributed(path: str) -> bool:
+    """Several processes: jax.distributed from the environment (cpgjax.cluster). It must
+    start before anything touches JAX's backend, loading the job included (its checks
+    import the methods), so the job file's ``distributed`` key is read on its own here;
+    a file that does not parse is left for jobs.load to report."""
+    import tomllib
 
-        cluster.initialize(job.source)
-        return cluster.processes()[1] > 1
-    return False
+    wanted = os.environ.get("CPGJAX_DISTRIBUTED") == "1"
+    try:
+        with open(path, "rb") as f:
+            wanted = wanted or tomllib.load(f).get("distributed") is True
+    except (OSError, tomllib.TOMLDecodeError):
+        pass
+    if not wanted:
+        return False
+    from cpgjax import cluster
+
+    cluster.initialize(path)
+    return cluster.processes()[1] > 1
 
 
 class _Signals:
@@ -97,10 +108,10 @@ def run(args) -> int:
         raise InputError("--resume and --force contradict each other")
     signals = _Signals()
     signals.install()
+    signals.at_once = several = _distributed(args.job)
     job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed)
     if args.cache_dir or job.cache_dir:
         cache.enable(args.cache_dir or job.cache_dir)
-    signals.at_once = several = _distributed(job)
     bar = None
     callback = None
     if not args.no_progress:
