@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 ITERATIONS = 30
 # Kills per method: 20 for the gradient (the most state: positions and Adam moments),
 # fewer for the others to stay in the suite's budget; the slow variant kills each 20 times.
-KILLS = {"gradient": 20, "cmaes": 5, "random": 5}
+KILLS = {"gradient": 20, "cmaes": 3, "random": 3}
 # summary.json's only field that says how the run went rather than what it found.
 NOT_COMPARED = ("resumed_from",)
 
