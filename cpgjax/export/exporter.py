@@ -15,7 +15,6 @@ import math
 import os
 import re
 import shutil
-import tempfile
 from importlib import resources
 from pathlib import Path
 from string import Template
@@ -24,6 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from cpgjax import __version__
+from cpgjax._io import temporary_folder
 from cpgjax.errors import ExportError
 from cpgjax.export import _c, fixed
 from cpgjax.params import CPGConfig, to_dict, validate
@@ -402,18 +402,17 @@ def render(configs, names, sources, mode: str, servo: dict, sha: str) -> str:
 def _write_folder(out: Path, files: dict[str, str]) -> None:
     out = out.absolute()
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    tmp = temporary_folder(out)  # the umask's mode, as a plain mkdir gives
     try:
         for name, text in files.items():
             with open(tmp / name, "w") as f:
                 f.write(text)
                 f.flush()
                 os.fsync(f.fileno())
-        os.chmod(tmp, 0o755)
         if out.exists():
             # A folder cannot be replaced in one rename unless it is empty: move the
             # old export aside first, then drop it once the new one is in place.
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
+            old = temporary_folder(out, ".old")
             os.rmdir(old)
             os.rename(out, old)
             try:
