@@ -24,9 +24,11 @@ differentiates, see docs/sim.md):
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
+import sys
 from typing import TYPE_CHECKING, NamedTuple, Sequence
 
 import jax
@@ -50,8 +52,13 @@ DEFAULT_T = 0.01  # s, the seed's CPG step
 
 
 def _mjx():
-    # Imported lazily: importing MJX prints a warning about Warp and costs a second, and
-    # MuJoCo must not be imported before cpgjax.render.configure_gl has chosen a GL.
+    # Imported lazily: importing MJX costs a second, and MuJoCo must not be imported
+    # before cpgjax.render.configure_gl has chosen a GL. Without the Warp backend MJX
+    # prints "Failed to import warp" on stdout at import; it goes to stderr instead, so
+    # a program's stdout (a notebook cell's result, a script's JSON) stays its own.
+    if "mujoco.mjx" not in sys.modules:
+        with contextlib.redirect_stdout(sys.stderr):
+            import mujoco.mjx  # noqa: F401
     from mujoco import mjx
 
     return mjx

@@ -11,11 +11,10 @@ import stat
 from pathlib import Path
 
 import pytest
+from _jobs import write_job
 
 from cpgjax import _io, gaits, jobs
 from cpgjax.export import export
-
-from _jobs import write_job
 
 
 def _mode(path: Path) -> int:

@@ -277,14 +277,14 @@ def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):
     args = ("evaluate", "--robot", "hexapod3", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
     r = _cli(*args, "--save", str(tmp_path / "run.npz"))
     assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout.strip().splitlines()[-1])
+    out = json.loads(r.stdout)
     for key in ("forward_m", "lateral_m", "yaw_rad", "fell", "objective", "physics_steps"):
         assert key in out
     assert out["objective"] == out["forward_m"]
     assert out["forward_m"] > 0.01  # about 3.6 cm/s once warmed up
     assert out["fell"] is False
     assert out["physics_steps"] == 2 * 50 * 2
-    again = json.loads(_cli(*args).stdout.strip().splitlines()[-1])
+    again = json.loads(_cli(*args).stdout)
     assert again["objective"] == out["objective"]
     from cpgjax import runs
 
@@ -374,8 +374,8 @@ def test_cli_evaluate_push_and_perturb():
     base = ("evaluate", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
     r = _cli(*base, "--push", "0.1,0.1,0,0.5,0", "--perturb", '0.2={"phi": [0, 0.5, 0]}')
     assert r.returncode == 0, r.stderr
-    pushed = json.loads(r.stdout.strip().splitlines()[-1])
-    quiet = json.loads(_cli(*base).stdout.strip().splitlines()[-1])
+    pushed = json.loads(r.stdout)
+    quiet = json.loads(_cli(*base).stdout)
     assert pushed["lateral_m"] - quiet["lateral_m"] > 0.005, (pushed["lateral_m"], quiet["lateral_m"])
     r = _cli(*base, "--push", "0.1,0.1,0.5")
     assert r.returncode == 2

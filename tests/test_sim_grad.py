@@ -142,7 +142,7 @@ def test_cli_grad_matches_finite_differences_of_cli_evaluate(tmp_path, checked):
     def cli(*args):
         r = subprocess.run([sys.executable, "-m", "cpgjax", *args], check=False, cwd=ROOT, capture_output=True, text=True, timeout=900)
         assert r.returncode == 0, r.stderr
-        return json.loads(r.stdout.strip().splitlines()[-1])
+        return json.loads(r.stdout)  # the whole stdout: one JSON document
 
     g = cli("grad", "--params", str(files["0"]), *common)
     assert set(g["grad"]) == {"omega", "w", "phi", "R", "X"}

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import json
-import sys
 
 from cpgjax.cli.common import add_source, finite_float, positive_float
+
+EXAMPLE = "cpgjax evaluate --robot hexapod3 --gait forward --seconds 5 --json"
 
 
 def add_robot_args(p, seconds_help: str) -> None:
@@ -84,5 +85,5 @@ def run(args) -> int:
         if args.video:
             render.write_rollout_video(plant, outputs.qpos[0], args.video)
     result = {"robot": robot.name, "source": config.name or args.params, **result}
-    sys.stdout.write(json.dumps(result) + "\n")
+    args.stdout.write(json.dumps(result) + "\n")
     return 0

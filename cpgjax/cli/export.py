@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 from cpgjax.errors import InputError
+
+EXAMPLE = "cpgjax export runs/hexapod-forward/best.json forward.json --out firmware/hexapod"
 
 
 def _pins(text: str) -> tuple[int, ...]:
@@ -43,5 +44,5 @@ def run(args) -> int:
     servo = ServoMap(pins=_pins(args.servo_pins)) if args.servo_pins else ServoMap()
     result = export(configs, args.out, names=names, sources=[Path(p).name for p in args.params],
                     fixed_point=args.fixed_point, servo=servo)
-    sys.stdout.write(json.dumps(result.summary()) + "\n")
+    args.stdout.write(json.dumps(result.summary()) + "\n")
     return 0

@@ -4,7 +4,8 @@ ATmega328P and in simavr, and compare with the JAX rollout."""
 from __future__ import annotations
 
 import json
-import sys
+
+EXAMPLE = "cpgjax firmware-check firmware/hexapod --json"
 
 
 def add_parser(sub):
@@ -20,5 +21,5 @@ def run(args) -> int:
     from cpgjax.export.check import firmware_check
 
     result = firmware_check(args.folder, steps=args.steps, avr=not args.host_only)
-    sys.stdout.write(json.dumps(result) + "\n")
+    args.stdout.write(json.dumps(result) + "\n")
     return 0

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-
 from cpgjax import gaits, params
+
+EXAMPLE = "cpgjax gait forward --json > forward.json"
 
 
 def add_parser(sub):
@@ -15,5 +15,5 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    sys.stdout.write(params.dumps(gaits.hexapod_gait(args.name)))
+    args.stdout.write(params.dumps(gaits.hexapod_gait(args.name)))
     return 0

@@ -4,7 +4,6 @@ the CPG parameters (autodiff through MJX)."""
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 
@@ -12,6 +11,8 @@ from cpgjax.cli.common import add_source
 from cpgjax.cli.evaluate import add_robot_args, load_robot_source
 
 FIELDS = ("omega", "w", "phi", "R", "X")
+
+EXAMPLE = "cpgjax grad --robot hexapod3 --params forward.json --seconds 1 --json"
 
 
 def add_parser(sub):
@@ -30,5 +31,5 @@ def run(args) -> int:
     grads = {k: np.asarray(getattr(g, k), float).tolist() for k in FIELDS}
     finite = all(np.all(np.isfinite(getattr(g, k))) for k in FIELDS)
     out = {"robot": robot.name, "objective_name": args.objective, "objective": value, "grad": grads, "finite": bool(finite)}
-    sys.stdout.write(json.dumps(out) + "\n")
+    args.stdout.write(json.dumps(out) + "\n")
     return 0

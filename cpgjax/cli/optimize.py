@@ -7,6 +7,8 @@ import sys
 
 from cpgjax.errors import InputError
 
+EXAMPLE = "cpgjax optimize optimize/hexapod-forward.toml"
+
 
 def _positive_int(text: str) -> int:
     import argparse
@@ -76,5 +78,5 @@ def run(args) -> int:
             bar.close()
     s = outcome.summary
     ratio = f" ({s['best_over_start']:.3g} x the start gait's {s['start_value']:.4g})" if s.get("best_over_start") is not None else ""
-    print(f"{job.name}: best {s['objective']} = {outcome.best_value:.6g}{ratio} after {outcome.iterations} iterations, {outcome.sim_steps:,} simulator steps -> {outcome.out / 'best.json'}")
+    print(f"{job.name}: best {s['objective']} = {outcome.best_value:.6g}{ratio} after {outcome.iterations} iterations, {outcome.sim_steps:,} simulator steps -> {outcome.out / 'best.json'}", file=args.stdout)
     return 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from cpgjax.cli.common import check_output_path
 
+EXAMPLE = "cpgjax plot run.npz --out run.png"
+
 
 def add_parser(sub):
     p = sub.add_parser("plot", help="draw a saved run (from simulate/evaluate --save)")

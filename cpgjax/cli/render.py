@@ -6,6 +6,8 @@ import argparse
 
 from cpgjax.cli.common import add_source, finite_float, positive_float
 
+EXAMPLE = "cpgjax render --robot hexapod3 --gait forward --seconds 5 --out forward.gif"
+
 
 def _size(text: str) -> tuple[int, int]:
     try:

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 
 from cpgjax.cli.common import add_source, check_output_path, finite_float, load_source, positive_float
 from cpgjax.errors import InputError
+
+EXAMPLE = "cpgjax simulate --gait forward --seconds 30 --csv f.csv --plot f.png"
 
 
 def _switch(text: str):
@@ -77,5 +78,5 @@ def run(args) -> int:
         runs.save(runs.from_trajectory(config.joints, traj, config.name or ""), args.save)
     if not (args.csv or args.plot or args.save):
         final = {j: float(v) for j, v in zip(config.joints, traj.theta[-1])}
-        sys.stdout.write(json.dumps({"seconds": float(traj.t[-1]), "final_theta_rad": final}) + "\n")
+        args.stdout.write(json.dumps({"seconds": float(traj.t[-1]), "final_theta_rad": final}) + "\n")
     return 0
