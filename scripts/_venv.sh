@@ -22,7 +22,7 @@ _cpgjax_say() { echo "cpgjax setup: $*" >&2; }
 _cpgjax_make_venv() {
   local venv="$1"
   # A half-made environment (venv without ensurepip leaves bin/python but no pip) is redone.
-  if [ -x "$venv/bin/python" ] && "$venv/bin/python" -m pip --version >/dev/null 2>&1; then
+  if [ -f "$venv/pyvenv.cfg" ] && "$venv/bin/python" -m pip --version >/dev/null 2>&1; then
     return 0
   fi
   rm -rf "$venv"
@@ -64,7 +64,7 @@ cpgjax_venv() {
   fi
   local spec="$CPGJAX_ROOT"
   [ -z "$extras" ] || spec="$CPGJAX_ROOT[$extras]"
-  _cpgjax_say "installing cpgjax${extras:+[$extras]} into $venv (first run: a few minutes)"
+  _cpgjax_say "installing cpgjax${extras:+[$extras]} into $venv with pip (the first time: JAX, MuJoCo, ... a minute or more)"
   "$VENV_BIN/python" -m pip install -q --disable-pip-version-check -e "$spec" >&2 || return 1
   echo "$want $extras" >"$stamp"
 }
