@@ -29,12 +29,16 @@ holds the reasoning and the measured displacements.
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 from cpgjax import gaits
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig
+
+if TYPE_CHECKING:  # MuJoCo's C library, imported where a model is read (never MJX here)
+    import mujoco
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -135,3 +139,67 @@ def get_robot(name: str) -> Robot:
         return ROBOTS[name]
     except KeyError:
         raise InputError(f"unknown robot '{name}' (choose from {', '.join(ROBOTS)})") from None
+
+
+# --------------------------------------------------------------------------- against a model
+# The simulator (cpgjax.sim) and the firmware export (cpgjax.export) both resolve a
+# map here, with MuJoCo's C model only, so the board clamps where the simulator does.
+
+
+@dataclasses.dataclass(frozen=True)
+class Resolved:
+    """A :class:`JointMap` resolved against a MuJoCo model.
+
+    Attributes:
+      actuator: actuator id.
+      joint: id of the joint it drives.
+      lo, hi: rad, the clamp of ``ctrl``: the joint's range (if limited), intersected
+        with the actuator's ctrlrange (if limited) and the map's clamp (if any);
+        infinite where nothing limits it.
+    """
+
+    actuator: int
+    joint: int
+    lo: float
+    hi: float
+
+
+def load_model(path) -> mujoco.MjModel:
+    import mujoco
+
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as err:
+        raise ModelError(f"{path}: {' '.join(str(err).split())}") from None
+
+
+def resolve(m: mujoco.MjModel, jm: JointMap, source: str) -> Resolved:
+    """Find ``jm``'s actuator in ``m`` and the range its control is clamped to.
+
+    Raises:
+      ModelError: the model has no such actuator (the message lists those it has), or
+        the actuator does not drive a joint.
+    """
+    import mujoco
+
+    a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, jm.actuator)
+    if a < 0:
+        have = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"#{i}" for i in range(m.nu)]
+        raise ModelError(
+            f"{source}: no actuator '{jm.actuator}' for oscillator '{jm.oscillator}' (the model has: {', '.join(have) or 'none'})"
+        )
+    if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
+        raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
+    j = int(m.actuator_trnid[a, 0])
+    lo, hi = (float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1])) if m.jnt_limited[j] else (-math.inf, math.inf)
+    if m.actuator_ctrllimited[a]:
+        lo, hi = max(lo, float(m.actuator_ctrlrange[a, 0])), min(hi, float(m.actuator_ctrlrange[a, 1]))
+    if jm.clamp is not None:
+        lo, hi = max(lo, float(jm.clamp[0])), min(hi, float(jm.clamp[1]))
+    return Resolved(actuator=int(a), joint=j, lo=lo, hi=hi)
+
+
+def resolve_robot(robot: Robot) -> tuple[Resolved, ...]:
+    """Every joint map of ``robot`` against its own MJCF (read with MuJoCo's C library)."""
+    m = load_model(robot.mjcf_path)
+    return tuple(resolve(m, jm, robot.mjcf) for jm in robot.joints)

@@ -33,7 +33,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from cpgjax import network, objectives
+from cpgjax import network, objectives, robots
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
@@ -141,26 +141,13 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
         raise ModelError(
             f"{source}: CPG period T = {T:g} s is not a whole number of physics steps (timestep = {dt:g} s)"
         )
-    have = [_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
     ids, qadr, lo, hi = [], [], [], []
     for jm in robot.joints:
-        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, jm.actuator)
-        if a < 0:
-            raise ModelError(
-                f"{source}: no actuator '{jm.actuator}' for oscillator '{jm.oscillator}' (the model has: {', '.join(have) or 'none'})"
-            )
-        if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
-            raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
-        j = int(m.actuator_trnid[a, 0])
-        rng = m.jnt_range[j] if m.jnt_limited[j] else np.array([-np.inf, np.inf])
-        if m.actuator_ctrllimited[a]:
-            rng = np.array([max(rng[0], m.actuator_ctrlrange[a, 0]), min(rng[1], m.actuator_ctrlrange[a, 1])])
-        if jm.clamp is not None:
-            rng = np.array([max(rng[0], jm.clamp[0]), min(rng[1], jm.clamp[1])])
-        ids.append(a)
-        qadr.append(int(m.jnt_qposadr[j]))
-        lo.append(rng[0])
-        hi.append(rng[1])
+        r = robots.resolve(m, jm, source)
+        ids.append(r.actuator)
+        qadr.append(int(m.jnt_qposadr[r.joint]))
+        lo.append(r.lo)
+        hi.append(r.hi)
     links = []
     for e in range(m.neq):
         if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and m.eq_obj2id[e] >= 0:
@@ -204,12 +191,7 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
 
 
 def load_model(path) -> mujoco.MjModel:
-    import mujoco
-
-    try:
-        return mujoco.MjModel.from_xml_path(str(path))
-    except ValueError as err:
-        raise ModelError(f"{path}: {' '.join(str(err).split())}") from None
+    return robots.load_model(path)
 
 
 @functools.lru_cache(maxsize=8)

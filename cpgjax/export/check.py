@@ -182,20 +182,86 @@ def _port_bit(pin: int) -> str:
     return f"C{pin - 14}"
 
 
+def joint_angles(servos, theta: np.ndarray) -> np.ndarray:
+    """The joint angle (steps, servos) each servo is commanded to for oscillator
+    set-points theta (steps, N), rad: the robot registry's map (cpgjax.sim.controls)."""
+    theta = np.asarray(theta, np.float64)
+    cols = [np.clip(s.sign * theta[:, s.oscillator] + s.offset, s.lo, s.hi) for s in servos]
+    return np.stack(cols, axis=1) if cols else np.zeros((len(theta), 0))
+
+
 def expected_pulses_us(manifest: dict, theta: np.ndarray) -> np.ndarray:
-    """The sketch's servo pulses for joint angles theta (steps, N), as cpg_servo_us computes them."""
-    servo = manifest["servo"]
-    k = len(servo["pins"])
-    us = np.asarray(servo["center"][:k]) + np.asarray(servo["sign"][:k]) * servo["us_per_rad"] * theta[:, :k]
-    return np.floor(np.clip(us, servo["min_us"], servo["max_us"]) + 0.5)
+    """The sketch's servo pulses (steps, servos) for oscillator set-points theta
+    (steps, N), as cpg_servo_us computes them."""
+    servos = manifest["servo_table"]
+    q = joint_angles(servos, theta)
+    us = [np.clip(np.floor(s.pulse_us(q[:, k]) + 0.5), s.min_us, s.max_us) for k, s in enumerate(servos)]
+    return np.stack(us, axis=1) if us else q
 
 
-def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float) -> dict:
-    """Run the built sketch in simavr and compare its servo pulses with the JAX rollout.
+def pulse_angles(manifest: dict, us: np.ndarray) -> np.ndarray:
+    """Pulses (steps, servos) back to the joint angles they command, rad, with each
+    servo's mounting (direction, centre, scale): what the board does to the joints,
+    in the MJCF's conventions."""
+    servos = manifest["servo_table"]
+    return np.stack([s.angle(np.asarray(us, np.float64)[:, k]) for k, s in enumerate(servos)], axis=1)
 
-    Step k of the sketch ends about (k - 1) T after setup and sets the pulses of the
-    frames after it; a pulse is matched with the nearest of three candidate steps,
-    since setup's length and the 20 ms frames are not aligned with the steps.
+
+def _symbol_like(elf: Path, pattern: str) -> tuple[int, int]:
+    """A data symbol whose name matches ``pattern`` (statics get mangled or LTO suffixes)."""
+    text = _run([_tool("avr-nm", "binutils-avr"), "-S", str(elf)], "avr-nm", elf.parent)
+    for line in text.splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[2] in "bBdD" and re.search(pattern, parts[3]):
+            return int(parts[0], 16) - 0x800000, int(parts[1], 16)
+    raise FirmwareCheckError(f"no symbol like {pattern!r} in {elf.name}")
+
+
+def _events(lines: list[str], watch: int) -> tuple[np.ndarray, list[bytes]]:
+    rows = [ln.split() for ln in lines if ln.startswith(f"m {watch} ")]
+    return np.array([int(r[2]) for r in rows], np.int64), [bytes.fromhex(r[3]) for r in rows]
+
+
+def pulse_steps(pulses: np.ndarray, lines: list[str], n_servos: int, T_us: int) -> tuple[np.ndarray, np.ndarray]:
+    """Which step of the CPG each sketch pulse shows: rows (lo, hi) of the rollout
+    (row 0: the initial state), equal unless the two rows gave the servo the same
+    pulse. From the watched ``next_us`` (the loop adds CPG_T_US just before step k)
+    and ``servo_ticks`` (the pulse a step wrote; the interrupt reads it at the rise):
+    a pulse rising after step k began shows step k if step k's write of its channel
+    came before the rise, else step k - 1."""
+    t_clock, clock = _events(lines, 0)
+    t_ticks, ticks = _events(lines, 1)
+    values = np.array([int.from_bytes(b, "little") for b in clock], np.int64)
+    if len(values) < 2:
+        raise FirmwareCheckError("the sketch's step clock next_us never advanced in simavr")
+    # The first change is setup's next_us = micros(); each later one starts a step.
+    steps = (values - values[0]) // T_us
+    starts, steps = t_clock[1:], steps[1:]
+    prev = [np.frombuffer(b, "<u2") for b in ticks]
+    lo, hi = np.zeros(len(pulses), int), np.zeros(len(pulses), int)
+    for p, (ch, rise, _) in enumerate(pulses):
+        i = int(np.searchsorted(starts, rise, side="right")) - 1
+        if i < 0:
+            continue  # before the first step: setup's pulses, row 0
+        k, begin = int(steps[i]), starts[i]
+        end = starts[i + 1] if i + 1 < len(starts) else np.iinfo(np.int64).max
+        # Changes of this channel's ticks during step k's slot.
+        changed = [t for t, b, q in zip(t_ticks, ticks, range(len(ticks)))
+                   if begin < t < end and (q == 0 or prev[q - 1][ch] != np.frombuffer(b, "<u2")[ch])]
+        if not changed:
+            lo[p], hi[p] = k - 1, k  # step k wrote the pulse step k - 1 had written
+        else:
+            lo[p] = hi[p] = k if changed[0] < rise else k - 1
+    return lo, hi
+
+
+def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: bool = False) -> dict:
+    """Run the built sketch in simavr and compare its servo pulses with the JAX rollout,
+    each with the step it shows (:func:`pulse_steps`).
+
+    With ``traces``, ``result["sketch_trace"]``: (P, 5) array of channel, rise (s
+    after the first frame), width (us) and the rows (lo, hi) of the rollout
+    (``network.rollout`` of the first gait, row 0 its initial state) it shows.
     """
     import jax
 
@@ -206,35 +272,37 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float) -> dict:
     src = tmp / "simpulse.c"
     src.write_text(resources.files("cpgjax.export").joinpath("templates", "check", "simpulse.c").read_text())
     _run([gcc, "-O2", "-o", str(tmp / "simpulse"), str(src), *cflags, "-lelf"], "simpulse build", tmp)
-    pins = manifest["servo"]["pins"]
-    if not pins:
+    servos = manifest["servo_table"]
+    if not servos:
         return {"sketch_pulses": 0}
+    watch = [_symbol_like(elf, r"next_us"), _symbol_like(elf, r"^servo_ticks")]
     cycles = int(seconds * F_CPU)
-    out = _run([str(tmp / "simpulse"), str(elf), str(cycles), *[_port_bit(p) for p in pins]], "simavr sketch run", tmp)
-    pulses = np.array([[int(v) for v in ln.split()] for ln in out.splitlines() if re.match(r"\d+ \d+ \d+$", ln)])
+    out = _run([str(tmp / "simpulse"), str(elf), str(cycles), *[_port_bit(s.pin) for s in servos],
+                *[f"@{a}:{n}" for a, n in watch]], "simavr sketch run", tmp).splitlines()
+    pulses = np.array([[int(v) for v in ln.split()] for ln in out if re.match(r"\d+ \d+ \d+$", ln)])
     if len(pulses) == 0:
         raise FirmwareCheckError("the sketch produced no servo pulses in simavr")
     cfg = manifest["configs"][0]
-    n_steps = int(seconds / cfg.T) + 2
+    T_us = int(round(cfg.T * 1e6))
+    lo, hi = pulse_steps(pulses, out, len(servos), T_us)
+    n_steps = int(hi.max()) + 1
     with jax.enable_x64(True):
         theta = np.asarray(network.rollout(cfg.params, cfg.init, cfg.T, n_steps).theta)
     want = expected_pulses_us(manifest, theta)
-    t0 = pulses[:, 1].min()  # the first frame starts right after setup
-    errs, periods = [], []
-    for ch in range(len(pins)):
-        mine = pulses[pulses[:, 0] == ch]
-        periods += list(np.diff(mine[:, 1]) / F_CPU)
-        for _, start, width in mine:
-            k = int((start - t0) / F_CPU / cfg.T) + 1
-            cand = want[max(k - 1, 0) : k + 2, ch]
-            errs.append(float(np.min(np.abs(width / (F_CPU / 1e6) - cand))))
-    return {
+    width = pulses[:, 2] / (F_CPU / 1e6)
+    errs = [float(np.min(np.abs(w - want[a : b + 1, ch]))) for ch, w, a, b in zip(pulses[:, 0], width, lo, hi)]
+    periods = [p for ch in range(len(servos)) for p in np.diff(pulses[pulses[:, 0] == ch, 1]) / F_CPU]
+    result = {
         "sketch_pulses": int(len(pulses)),
         "sketch_servo_max_err_us": max(errs),
         "sketch_frame_ms_min": float(np.min(periods) * 1e3),
         "sketch_frame_ms_max": float(np.max(periods) * 1e3),
-        "sketch_pulse_us_range": [float(pulses[:, 2].min() / 16), float(pulses[:, 2].max() / 16)],
+        "sketch_pulse_us_range": [float(width.min()), float(width.max())],
     }
+    if traces:
+        rise = (pulses[:, 1] - pulses[:, 1].min()) / F_CPU
+        result["sketch_trace"] = np.stack([pulses[:, 0], rise, width, lo, hi], axis=1)
+    return result
 
 
 def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: bool = True, sketch: bool = True,
@@ -244,7 +312,8 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
     With ``traces``, also ``result["traces"]``: numpy arrays per run (not JSON), for
     figures: ``reference`` (float64 JAX theta, (steps + 1, N) rad, row 0 after
     ``cpg_init``), ``host`` and (with ``avr``) ``avr`` theta of the same shape, and
-    ``avr_cycles`` ((steps,) cycles of each ``cpg_step`` in simavr).
+    ``avr_cycles`` ((steps,) cycles of each ``cpg_step`` in simavr); and (with the
+    sketch run) ``result["sketch_trace"]`` (:func:`run_sketch`).
 
     Raises:
       ExportError: not an export folder; FirmwareCheckError: a tool is missing or a
@@ -338,7 +407,7 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
                 elf = Path(info.pop("sketch_elf"))
                 result.update(info)
                 if avr:
-                    result.update(run_sketch(manifest, elf, tmp, sketch_seconds))
+                    result.update(run_sketch(manifest, elf, tmp, sketch_seconds, traces))
             else:
                 result["sketch"] = "not built: install arduino-builder and arduino-core-avr"
     finally:

@@ -26,10 +26,14 @@ import numpy as np
 from cpgjax import __version__
 from cpgjax.errors import ExportError
 from cpgjax.export import _c, fixed
+from cpgjax.export import servos as servos_mod
+from cpgjax.export.servos import Servo
 from cpgjax.params import CPGConfig, to_dict, validate
 
-FORMAT = "cpgjax.export/1"
-HEADER_FORMAT_VERSION = 1
+# /2: one servo table (the robot registry's sign, offset and clamp, then the mounting)
+# instead of one sign and centre per oscillator.
+FORMAT = "cpgjax.export/2"
+HEADER_FORMAT_VERSION = 2
 MANIFEST = "cpgjax_export.json"
 F_CPU = 16_000_000  # Hz, ATmega328P boards (the seed's BQ ZUM BT-328)
 
@@ -52,33 +56,9 @@ COST = {
 # code, the Arduino core and Serial take about 8 KB of it (sketch_flash_bytes).
 FLASH_BUDGET_BYTES = 20 * 1024
 
-# ATmega328P Arduino pins: 0 and 1 are the serial port.
-SERVO_PIN_RANGE = range(2, 20)
-MAX_SERVOS = 8  # pulses one after another on Timer1: 8 x 2.4 ms fit one 20 ms frame
+# The servo pulses follow each other in one 20 ms frame; leave 1 ms for the gap.
+FRAME_US = 20_000
 _SKETCH_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,62}\Z")
-
-
-@dataclasses.dataclass(frozen=True)
-class ServoMap:
-    """How oscillator outputs become servo pulses (RC servos, 50 Hz frames).
-
-    pulse_us = center_us[i] + sign[i] * us_per_rad * theta_i, clamped to
-    [min_us, max_us]. The defaults suit SG90-class servos (about 2000 us per pi rad).
-
-    Attributes:
-      pins: Arduino pin for oscillators 0, 1, ... (may be fewer than N: the rest run
-        without a servo). None: pins 9, 10, 11 for the first three.
-      center_us: pulse at theta = 0, one value or one per oscillator.
-      sign: +1 or -1 per oscillator (mirrored mounting), or one value.
-      us_per_rad, min_us, max_us: the servo's scale and limits.
-    """
-
-    pins: tuple[int, ...] | None = None
-    center_us: int | tuple[int, ...] = 1500
-    sign: int | tuple[int, ...] = 1
-    us_per_rad: float = 2000.0 / math.pi
-    min_us: int = 544
-    max_us: int = 2400
 
 
 @dataclasses.dataclass(frozen=True)
@@ -194,32 +174,15 @@ def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
     return cycles, ram
 
 
-def _per_servo(value, n: int, what: str, kind=int) -> list:
-    values = list(value) if isinstance(value, (tuple, list)) else [value] * n
-    if len(values) != n:
-        raise ExportError(f"servo {what} needs one value per oscillator ({n}), got {len(values)}")
-    return [kind(v) for v in values]
-
-
-def _check_servo(servo: ServoMap, n: int) -> dict:
-    pins = list(servo.pins) if servo.pins is not None else [9, 10, 11][: min(n, 3)]
-    if len(pins) > min(n, MAX_SERVOS):
-        raise ExportError(f"{len(pins)} servo pins for {n} oscillators (at most {min(n, MAX_SERVOS)})")
-    for p in pins:
-        if not isinstance(p, (int, np.integer)) or p not in SERVO_PIN_RANGE:
-            raise ExportError(f"servo pin {p!r} is not an Arduino pin from 2 to 19 (0 and 1 are the serial port)")
-    if len(set(pins)) != len(pins):
-        raise ExportError(f"servo pins {pins} name a pin twice")
-    center = _per_servo(servo.center_us, n, "center_us")
-    sign = _per_servo(servo.sign, n, "sign")
-    if not 0 < servo.min_us < servo.max_us < 10000 or any(not servo.min_us <= c <= servo.max_us for c in center):
-        raise ExportError("servo limits must satisfy 0 < min_us <= center_us <= max_us < 10000")
-    if any(s not in (-1, 1) for s in sign):
-        raise ExportError("servo sign must be +1 or -1")
-    if not (math.isfinite(servo.us_per_rad) and 0 < servo.us_per_rad < 4000):
-        raise ExportError(f"servo us_per_rad = {servo.us_per_rad!r} must be in (0, 4000)")
-    return dict(pins=[int(p) for p in pins], center=center, sign=sign, us_per_rad=float(servo.us_per_rad),
-                min_us=int(servo.min_us), max_us=int(servo.max_us))
+def _check_servos(servos: Sequence[Servo], configs: list[CPGConfig], mode: str) -> list[Servo]:
+    out = servos_mod.check_servos(servos, configs[0].n, mode == "fixed")
+    for s in out:
+        _c.check_identifier(s.name, "servo name")
+    _c.check_unique([s.name for s in out], "servo name")
+    total = sum(s.max_us for s in out)
+    if total > FRAME_US - 1000:
+        raise ExportError(f"the servos' longest pulses add up to {total} us, more than one 20 ms frame holds (19000 us)")
+    return out
 
 
 def _check_out(out: Path) -> str:
@@ -291,6 +254,37 @@ typedef struct {{
 }} cpg_init_t;"""
 
 
+def _servo_types(mode: str) -> str:
+    if mode == "fixed":
+        angles = """    int32_t offset, lo, hi;    /* Q24 rad: q = clip(sign * theta + offset, lo, hi) */
+    int32_t us_per_rad_q4;     /* us per rad, * 16 */"""
+    else:
+        angles = """    float offset, lo, hi;      /* rad: q = clip(sign * theta + offset, lo, hi) */
+    float us_per_rad;"""
+    return f"""typedef struct {{
+    uint8_t osc;               /* the oscillator that drives it */
+    int8_t sign;               /* robot registry: set-point to joint angle */
+    int8_t dir;                /* mounting: +1 if the pulse grows with the joint angle */
+    uint16_t center_us;        /* pulse at joint angle 0 (1500 + trim) */
+    uint16_t min_us, max_us;   /* the servo's safe pulses */
+{angles}
+}} cpg_servo_t;"""
+
+
+def _servo_data(servos: list[Servo], mode: str) -> str:
+    if mode == "fixed":
+        q24 = lambda v: _c.int_literal(int(round(v * 2**24)), 32, True)  # noqa: E731
+        nums = lambda s: f"{q24(s.offset)}, {q24(s.lo)}, {q24(s.hi)}, {int(round(s.us_per_rad * 16))}L"  # noqa: E731
+    else:
+        f = _c.float32
+        nums = lambda s: f"{f(s.offset)}, {f(s.lo)}, {f(s.hi)}, {f(s.us_per_rad)}"  # noqa: E731
+    rows = [f"    /* CPG_SERVO_{s.name.upper()}, pin {s.pin} */ {{ {s.oscillator}, {int(s.sign)}, {s.direction}, "
+            f"{s.center_us}, {s.min_us}, {s.max_us}, {nums(s)} }}" for s in servos]
+    if not rows:  # C has no empty arrays; CPG_N_SERVOS = 0 never reads it
+        rows = ["    { 0, 1, 1, 1500, 544, 2400, " + ("0L, 0L, 0L, 0L" if mode == "fixed" else "0.0f, 0.0f, 0.0f, 1.0f") + " }"]
+    return "static const cpg_servo_t cpg_servos[CPG_N_SERVOS_ALLOC] CPG_ROM = {\n" + ",\n".join(rows) + "\n};"
+
+
 def _gait_comment(cfg: CPGConfig, name: str, source: str) -> str:
     p = cfg.params
     return _c.comment(f"CPG_GAIT_{name.upper()}: {source}; a_r = {float(p.a_r):g} rad/s, a_x = {float(p.a_x):g} rad/s")
@@ -356,17 +350,15 @@ def _fixed_data(configs, names, sources, enc) -> str:
     )
 
 
-def render(configs, names, sources, mode: str, servo: dict, sha: str) -> str:
+def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, robot: str | None = None) -> str:
     cfg0 = configs[0]
     n = cfg0.n
     T = cfg0.T
     if mode == "fixed":
         enc = fixed.encode(configs, names)
         types, data = _fixed_types(enc["shift"], len(enc["edges"]), enc["c_shifts"]), _fixed_data(configs, names, sources, enc)
-        us_per_rad = f"{_c.float32(servo['us_per_rad'])}\n#define CPG_SERVO_US_PER_RAD_Q4 {int(round(servo['us_per_rad'] * 16))}L"
     else:
         types, data = _float_types(), _float_data(configs, names, sources)
-        us_per_rad = _c.float32(servo["us_per_rad"])
     T_us = int(round(T * 1e6))
     if T_us < 1 or abs(T_us - T * 1e6) > 1e-6 * T * 1e6 + 1e-9:
         raise ExportError(f"T = {T!r} s is not a whole number of microseconds, which the sketch's loop needs")
@@ -383,14 +375,15 @@ def render(configs, names, sources, mode: str, servo: dict, sha: str) -> str:
         T_us=T_us,
         joint_enum=_enum("JOINT", cfg0.joints, "oscillators, in network order"),
         gait_enum=_enum("GAIT", names, "gaits, in export order"),
-        n_servos=len(servo["pins"]),
-        servo_pins=", ".join(map(str, servo["pins"])),
-        us_per_rad=us_per_rad,
-        min_us=servo["min_us"],
-        max_us=servo["max_us"],
-        center_us=", ".join(map(str, servo["center"])),
-        signs=", ".join(map(str, servo["sign"])),
-        types=types,
+        robot=_c.comment(f"robot '{robot}' (cpgjax/robots.py)" if robot else "no robot: servo k is oscillator k, sign +1"),
+        n_servos=len(servos),
+        n_servos_alloc=max(len(servos), 1),
+        servo_pins=", ".join(str(s.pin) for s in servos),
+        servo_enum=_enum("SERVO", [s.name for s in servos], "servos, in CPG_SERVO_PINS order") if servos else "",
+        min_us=min((s.min_us for s in servos), default=544),
+        max_us=max((s.max_us for s in servos), default=2400),
+        types=types + "\n\n" + _servo_types(mode),
+        servo_data=_servo_data(servos, mode),
         gait_names=gait_names,
         data=data,
     )
@@ -436,7 +429,9 @@ def export(
     names: Sequence[str] | None = None,
     sources: Sequence[str] | None = None,
     fixed_point: bool = False,
-    servo: ServoMap = ServoMap(),
+    robot=None,
+    mounting: dict | None = None,
+    servos: Sequence[Servo] | None = None,
 ) -> ExportResult:
     """Write firmware for one or more gaits of one network into the folder ``out``.
 
@@ -446,7 +441,14 @@ def export(
       names: C names of the gaits (default: each config's ``name``).
       sources: where each came from, for the header's comment (default: the names).
       fixed_point: integer phases and a sine table instead of float.
-      servo: the output mapping.
+      robot: a :class:`cpgjax.robots.Robot` (or its registry name): one servo per
+        actuator, with the simulator's sign, offset and clamp (its MJCF is read with
+        MuJoCo's C library for the joint ranges). None: servo k is oscillator k, sign
+        +1, pins 9, 10, 11 (no robot's conventions).
+      mounting: with ``robot``, how each servo is mounted, by actuator name
+        (:func:`cpgjax.export.servos.load_mounting`); default pins 9, 10, 11, ...,
+        direction +1, no trim.
+      servos: the servo table itself (overrides ``robot`` and ``mounting``).
 
     Raises:
       ExportError: bad names, values the format cannot hold, a network over the
@@ -466,16 +468,28 @@ def export(
     sketch = _check_out(out)
     configs = _check_configs(configs, names)
     cycles, ram = _check_budget(configs, mode)
-    servo_d = _check_servo(servo, configs[0].n)
+    if isinstance(robot, str):
+        from cpgjax import robots
+
+        robot = robots.get_robot(robot)
+    if servos is None:
+        if robot is not None:
+            robot.check_config(configs[0])
+            servos = servos_mod.robot_servos(robot, configs[0].joints, mounting)
+        else:
+            servos = servos_mod.plain_servos(configs[0].joints)
+    servos = _check_servos(servos, configs, mode)
+    robot_name = robot.name if robot is not None else None
     sha = params_hash(configs)
-    header = render(configs, names, sources, mode, servo_d, sha)
+    header = render(configs, names, sources, mode, servos, sha, robot_name)
     manifest = {
         "format": FORMAT,
         "cpgjax_version": __version__,
         "mode": mode,
         "sha256": sha,
         "sketch": f"{sketch}.ino",
-        "servo": servo_d,
+        "robot": robot_name,
+        "servos": [servos_mod.as_dict(s) for s in servos],
         "estimate": {"cycles_per_step": cycles, "ram_bytes": ram},
         "gaits": [{"name": nm, "source": src, "params": to_dict(c)} for c, nm, src in zip(configs, names, sources)],
     }
@@ -513,4 +527,8 @@ def load_manifest(folder: str | os.PathLike) -> dict:
         data["names"] = [g["name"] for g in data["gaits"]]
     except (KeyError, TypeError):
         raise ExportError(f"{path}: malformed 'gaits'") from None
+    try:
+        data["servo_table"] = [servos_mod.from_dict(s) for s in data["servos"]]
+    except (KeyError, TypeError):
+        raise ExportError(f"{path}: malformed 'servos'") from None
     return data

@@ -50,8 +50,9 @@ void cpg_init(cpg_t *c, uint8_t gait);
 void cpg_set_gait(cpg_t *c, uint8_t gait);
 /* One Euler step of CPG_T seconds; updates c->theta. */
 void cpg_step(cpg_t *c);
-/* Servo pulse for oscillator i, microseconds, from the mapping in cpg_gaits.h. */
-uint16_t cpg_servo_us(const cpg_t *c, uint8_t i);
+/* Pulse of servo k (0 .. CPG_N_SERVOS - 1, in CPG_SERVO_PINS order), microseconds:
+ * the robot's sign, offset and joint clamp, then the servo's mounting (cpg_gaits.h). */
+uint16_t cpg_servo_us(const cpg_t *c, uint8_t k);
 
 #ifdef __cplusplus
 }

@@ -182,15 +182,26 @@ void cpg_step(cpg_t *c)
     }
 }
 
-uint16_t cpg_servo_us(const cpg_t *c, uint8_t i)
+uint16_t cpg_servo_us(const cpg_t *c, uint8_t k)
 {
-    /* theta Q24 -> Q12 keeps the product in 32 bits (|theta| < 8 rad). */
-    int32_t us = (int32_t)CPG_ROM_WORD(&cpg_servo_center_us[i])
-                 + (int8_t)CPG_ROM_BYTE(&cpg_servo_sign[i])
-                       * (((c->theta[i] >> 12) * (int32_t)CPG_SERVO_US_PER_RAD_Q4 + 0x8000L) >> 16);
-    if (us < CPG_SERVO_MIN_US)
-        us = CPG_SERVO_MIN_US;
-    if (us > CPG_SERVO_MAX_US)
-        us = CPG_SERVO_MAX_US;
+    const cpg_servo_t *s = &cpg_servos[k];
+    const int32_t lo = (int32_t)CPG_ROM_DWORD(&s->lo), hi = (int32_t)CPG_ROM_DWORD(&s->hi);
+    const int32_t min_us = (int32_t)CPG_ROM_WORD(&s->min_us), max_us = (int32_t)CPG_ROM_WORD(&s->max_us);
+    /* The joint angle the simulator would command (cpgjax.sim.controls), Q24 rad ... */
+    const int32_t theta = c->theta[CPG_ROM_BYTE(&s->osc)];
+    int32_t q = ((int8_t)CPG_ROM_BYTE(&s->sign) < 0 ? -theta : theta) + (int32_t)CPG_ROM_DWORD(&s->offset);
+    int32_t us;
+    if (q < lo)
+        q = lo;
+    if (q > hi)
+        q = hi;
+    /* ... and the pulse that puts this servo there. q Q24 -> Q12 keeps the product in
+     * 32 bits (|q| < 8 rad, checked at export). */
+    us = ((q >> 12) * (int32_t)CPG_ROM_DWORD(&s->us_per_rad_q4) + 0x8000L) >> 16;
+    us = (int32_t)CPG_ROM_WORD(&s->center_us) + ((int8_t)CPG_ROM_BYTE(&s->dir) < 0 ? -us : us);
+    if (us < min_us)
+        us = min_us;
+    if (us > max_us)
+        us = max_us;
     return (uint16_t)us;
 }

@@ -10,16 +10,23 @@
 
 #define FRAME_TICKS 40000U /* 20 ms at 2 MHz */
 #define TICKS_PER_US 2U
-/* A pulse rises about 40 cycles after the previous one falls, in the same
- * interrupt, so each would come out 2.5 us short (measured in simavr): lengthen. */
-#define PULSE_TRIM_TICKS 5U
+/* The compare interrupt fires this early and waits for the edge's exact tick, so
+ * that another interrupt running when it is due (Timer0's millis, serial: about
+ * 5 us each) delays nothing: without the wait one such delay moved an edge, and a
+ * pulse, by up to 5 us (measured in simavr). 16 us of four interrupts per frame is
+ * 0.3 % of the CPU. */
+#define EARLY_TICKS 32U
 
 static const uint8_t servo_pins[CPG_N_SERVOS] = CPG_SERVO_PINS;
 static volatile uint8_t *servo_port[CPG_N_SERVOS];
 static uint8_t servo_mask[CPG_N_SERVOS];
 static volatile uint16_t servo_ticks[CPG_N_SERVOS];
 static volatile int8_t channel = -1; /* -1: the gap at the end of a frame */
+static uint16_t edge_at;             /* Timer1 tick of the next edge */
 static uint16_t frame_start;
+/* Stands in for the falling pin at a frame's first edge, so every edge takes the
+ * same instructions and every pulse the same width for the same ticks. */
+static volatile uint8_t no_port;
 
 /* Arduino Uno numbering: 0-7 PORTD, 8-13 PORTB, 14-19 (A0-A5) PORTC. */
 static void pin_setup(uint8_t k)
@@ -43,19 +50,35 @@ static void pin_setup(uint8_t k)
 
 ISR(TIMER1_COMPA_vect)
 {
-    /* Start and end of a pulse see the same interrupt latency, so its width is exact. */
-    if (channel >= 0)
-        *servo_port[channel] &= (uint8_t)~servo_mask[channel];
-    channel++;
-    if (channel < CPG_N_SERVOS) {
-        if (channel == 0)
-            frame_start = OCR1A;
-        *servo_port[channel] |= servo_mask[channel];
-        OCR1A += servo_ticks[channel] + PULSE_TRIM_TICKS;
+    const int8_t next = (int8_t)(channel + 1);
+    const uint16_t at = edge_at;
+    volatile uint8_t *const off_port = channel >= 0 ? servo_port[channel] : &no_port;
+    volatile uint8_t *const on_port = next < CPG_N_SERVOS ? servo_port[next] : &no_port;
+    /* Both new port values first, so the two edges are two stores, 2 cycles apart
+     * (nothing else can write a port while this interrupt runs). */
+    const uint8_t off_mask = channel >= 0 ? (uint8_t)~servo_mask[channel] : (uint8_t)0xFFU;
+    const uint8_t on_mask = next < CPG_N_SERVOS ? servo_mask[next] : (uint8_t)0U;
+    const uint8_t off_value = (uint8_t)(*off_port & off_mask);
+    const uint8_t on_value = (uint8_t)((on_port == off_port ? off_value : *on_port) | on_mask);
+    if ((int16_t)(TCNT1 - at) < 0) {
+        /* Wait on the low byte alone (less than 128 ticks away): a 5-cycle loop, so
+         * an edge lands within 4 cycles (0.25 us) of its tick. */
+        const uint8_t at_low = (uint8_t)at;
+        while ((int8_t)(TCNT1L - at_low) < 0) {
+        }
+    }
+    *off_port = off_value;
+    *on_port = on_value;
+    if (next < CPG_N_SERVOS) {
+        if (next == 0)
+            frame_start = at;
+        edge_at = at + servo_ticks[next];
+        channel = next;
     } else {
-        OCR1A = frame_start + FRAME_TICKS;
+        edge_at = frame_start + FRAME_TICKS;
         channel = -1;
     }
+    OCR1A = edge_at - EARLY_TICKS;
 }
 
 void cpg_servo_begin(void)
@@ -70,7 +93,8 @@ void cpg_servo_begin(void)
     cli();
     TCCR1A = 0;
     TCCR1B = _BV(CS11); /* clk/8: 0.5 us ticks */
-    OCR1A = TCNT1 + 100U;
+    edge_at = TCNT1 + 200U;
+    OCR1A = edge_at - EARLY_TICKS;
     TIFR1 = _BV(OCF1A);
     TIMSK1 |= _BV(OCIE1A);
     sei();

@@ -2,8 +2,11 @@
  * number of cycles and prints every pulse on the given pins, to check the servo
  * driver and the degrees-to-microseconds mapping of the real sketch.
  *
- * usage: simpulse FIRMWARE.elf CYCLES PIN...    PIN: port letter and bit, e.g. B1
- * output: one line per pulse: "<pin index> <rise cycle> <width in cycles>".
+ * usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...]
+ *   PIN: port letter and bit, e.g. B1; ADDR:SIZE: an SRAM range to watch (data
+ *   address, as avr-nm prints it less 0x800000), e.g. the sketch's step clock.
+ * output: one line per pulse: "<pin index> <rise cycle> <width in cycles>", and
+ * one line per change of a watched range: "m <range index> <cycle> <hex bytes>".
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,10 +17,32 @@
 #include <simavr/avr_ioport.h>
 
 #define MAX_PINS 8
+#define MAX_WATCH 4
+#define MAX_WATCH_BYTES 16
 
 static avr_t *avr;
 static avr_cycle_count_t rise[MAX_PINS];
 static int high[MAX_PINS];
+static unsigned watch_addr[MAX_WATCH], watch_size[MAX_WATCH];
+static uint8_t watch_seen[MAX_WATCH][MAX_WATCH_BYTES];
+static int n_watch;
+
+/* Polled after every instruction: simavr has no write hook for plain SRAM. */
+static void poll_watches(void)
+{
+    int w;
+    unsigned b;
+    for (w = 0; w < n_watch; w++) {
+        const uint8_t *now = avr->data + watch_addr[w];
+        if (memcmp(now, watch_seen[w], watch_size[w]) != 0) {
+            memcpy(watch_seen[w], now, watch_size[w]);
+            printf("m %d %llu ", w, (unsigned long long)avr->cycle);
+            for (b = 0; b < watch_size[w]; b++)
+                printf("%02x", now[b]);
+            putchar('\n');
+        }
+    }
+}
 
 static void on_pin(struct avr_irq_t *irq, uint32_t value, void *param)
 {
@@ -35,9 +60,11 @@ static void on_pin(struct avr_irq_t *irq, uint32_t value, void *param)
 int main(int argc, char **argv)
 {
     elf_firmware_t fw;
-    int k;
-    if (argc < 4 || argc - 3 > MAX_PINS) {
-        fprintf(stderr, "usage: simpulse FIRMWARE.elf CYCLES PIN...\n");
+    int k, n_pins;
+    for (n_pins = 0; 3 + n_pins < argc && argv[3 + n_pins][0] != '@'; n_pins++) {
+    }
+    if (argc < 4 || n_pins > MAX_PINS || argc - 3 - n_pins > MAX_WATCH) {
+        fprintf(stderr, "usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...]\n");
         return 2;
     }
     unsigned long long cycles = strtoull(argv[2], NULL, 0);
@@ -55,7 +82,7 @@ int main(int argc, char **argv)
     avr->frequency = 16000000;
     avr->log = 0;
     avr_load_firmware(avr, &fw);
-    for (k = 0; k < argc - 3; k++) {
+    for (k = 0; k < n_pins; k++) {
         const char *pin = argv[3 + k];
         if (strlen(pin) != 2 || pin[0] < 'B' || pin[0] > 'D' || pin[1] < '0' || pin[1] > '7') {
             fprintf(stderr, "simpulse: bad pin %s\n", pin);
@@ -63,8 +90,22 @@ int main(int argc, char **argv)
         }
         avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(pin[0]), pin[1] - '0'), on_pin, (void *)(intptr_t)k);
     }
+    for (k = 3 + n_pins; k < argc; k++) {
+        unsigned addr, size;
+        if (sscanf(argv[k], "@%u:%u", &addr, &size) != 2 || size < 1 || size > MAX_WATCH_BYTES
+            || addr + size > avr->ramend + 1U) {
+            fprintf(stderr, "simpulse: bad watch %s\n", argv[k]);
+            return 2;
+        }
+        watch_addr[n_watch] = addr;
+        watch_size[n_watch] = size;
+        memcpy(watch_seen[n_watch], avr->data + addr, size);
+        n_watch++;
+    }
     while (avr->cycle < cycles) {
         int state = avr_run(avr);
+        if (n_watch)
+            poll_watches();
         if (state == cpu_Done || state == cpu_Crashed) {
             fprintf(stderr, "simpulse: firmware stopped at cycle %llu\n", (unsigned long long)avr->cycle);
             return 3;
