@@ -275,6 +275,7 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     servos = manifest["servo_table"]
     if not servos:
         return {"sketch_pulses": 0}
+    elf = Path(elf)
     watch = [_symbol_like(elf, r"next_us"), _symbol_like(elf, r"^servo_ticks")]
     cycles = int(seconds * F_CPU)
     out = _run([str(tmp / "simpulse"), str(elf), str(cycles), *[_port_bit(s.pin) for s in servos],
