@@ -31,19 +31,20 @@ def _avr_gcc_version() -> str:
 
 def main() -> None:
     cases = [
-        ("float hexapod, 5 seed gaits", [gaits.hexapod_gait(g) for g in gaits.GAITS], False,
+        # The hexapod with its registry's servo map (signs, MJCF clamps), as `cpgjax export` writes it.
+        ("float hexapod, 5 seed gaits", [gaits.hexapod_gait(g) for g in gaits.GAITS], False, "hexapod3",
          {"max_err_rad": 1e-4, "cycles_per_step": 25_000, "flash_bytes": 8192, "ram_bytes": 512}),
-        ("fixed salamander N=20, drive 2 and 4", [networks.salamander(2.0), networks.salamander(4.0)], True,
+        ("fixed salamander N=20, drive 2 and 4", [networks.salamander(2.0), networks.salamander(4.0)], True, None,
          {"max_err_rad": 3e-3, "cycles_per_step": 40_000}),
     ]
     records = []
     with tempfile.TemporaryDirectory() as tmp:
-        for label, configs, fixed_point, target in cases:
+        for label, configs, fixed_point, robot, target in cases:
             out = Path(tmp) / ("fx" if fixed_point else "fl")
-            export(configs, out, fixed_point=fixed_point)
+            export(configs, out, fixed_point=fixed_point, robot=robot)
             r = firmware_check(out)
             rec = {"benchmark": "firmware", "case": label, "mode": r["mode"], "n": r["n"], "gaits": r["gaits"],
-                   "steps": r["steps"], "toolchain": _avr_gcc_version(), "flags": "-Os", "target": target}
+                   "steps": r["steps"], "robot": robot, "toolchain": _avr_gcc_version(), "flags": "-Os", "target": target}
             rec.update({k: r[k] for k in KEYS if k in r})
             rec["meets_target"] = bool(
                 r["avr_max_err_rad"] < target["max_err_rad"] and r["avr_cycles_per_step"] < target["cycles_per_step"]

@@ -268,7 +268,7 @@ float64 JAX rollout. Here both run from Python, the way the commands call them:
 
 ```bash
 cpgjax gait forward > forward.json && cpgjax gait cw > cw.json
-cpgjax export forward.json cw.json --out hexapod
+cpgjax export forward.json cw.json --out hexapod   # robot hexapod3: its servo signs and joint ranges
 cpgjax firmware-check hexapod --json
 ```
 
@@ -291,7 +291,7 @@ print(f"tuned: omega {tuned.best.params.omega[0]:.3f} rad/s (seed: {gaits.hexapo
       f"objective {tuned.best_value:.1e} rad² from {tuned.start_value:.1e}")
 configs = [gaits.hexapod_gait("forward"), gaits.hexapod_gait("cw"), tuned.best]
 # C names for the gaits: a job's best.json is named after the job ('cpg-track'), not a C identifier.
-exported = export(configs, OUT / "hexapod", names=["forward", "cw", "tuned"])
+exported = export(configs, OUT / "hexapod", names=["forward", "cw", "tuned"], robot="hexapod3")
 print(exported.summary())
 header = (OUT / "hexapod" / "cpg_gaits.h").read_text().splitlines()
 print("\\n".join(line for line in header[:60] if line.strip())[:2500])"""),
@@ -335,7 +335,8 @@ ax.grid(alpha=0.3); fig.tight_layout()"""),
 The same three gaits exported with `--fixed-point` (integer phases, a Q15 sine table):
 larger error, bit-identical on host and AVR, and far fewer cycles. The table gives flash and
 static RAM of the check firmware (the CPG and a small main) and of the whole sketch."""),
-    ("code", """fixed = firmware_check(export(configs, OUT / "hexapod_fixed", names=["forward", "cw", "tuned"], fixed_point=True).out)
+    ("code", """fixed = firmware_check(export(configs, OUT / "hexapod_fixed", names=["forward", "cw", "tuned"], fixed_point=True,
+                             robot="hexapod3").out)
 rows = [("max error vs JAX, host (rad)", "host_max_err_rad", "{:.1e}"), ("max error vs JAX, AVR (rad)", "avr_max_err_rad", "{:.1e}"),
         ("host vs AVR (rad)", "host_avr_max_diff_rad", "{:.1e}"), ("cycles per step (max)", "avr_cycles_per_step", "{:,}"),
         ("flash, check firmware (B)", "flash_bytes", "{:,}"), ("static RAM, check firmware (B)", "ram_bytes", "{:,}"),

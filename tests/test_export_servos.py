@@ -165,8 +165,15 @@ def test_sketch_in_simavr_moves_the_joints_as_the_simulator(gait, tmp_path):
 # --------------------------------------------------------------------------- the file
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "cpgjax", *args], check=False, cwd=ROOT, capture_output=True, text=True)
+def _cli(capsys, *args):
+    """The command line in this process (a subprocess would import JAX again for each)."""
+    from types import SimpleNamespace
+
+    from cpgjax.cli import main
+
+    code = main(list(args))
+    out = capsys.readouterr()
+    return SimpleNamespace(returncode=code, stdout=out.out, stderr=out.err)
 
 
 @pytest.mark.parametrize(
@@ -194,14 +201,14 @@ def test_bad_servo_files_are_one_line_errors_and_write_nothing(tmp_path, text, m
     assert sorted(p.name for p in tmp_path.iterdir()) == ["servos.toml"]
 
 
-def test_cli_robot_servos_and_no_robot(tmp_path):
+def test_cli_robot_servos_and_no_robot(tmp_path, capsys):
     from cpgjax import networks, params
 
     fwd = tmp_path / "forward.json"
     params.save(gaits.hexapod_gait("forward"), fwd)
     servos = tmp_path / "servos.toml"
     servos.write_text(MOUNTING)
-    proc = _cli("export", str(fwd), "--out", str(tmp_path / "fw"), "--servos", str(servos))
+    proc = _cli(capsys, "export", str(fwd), "--out", str(tmp_path / "fw"), "--servos", str(servos))
     assert proc.returncode == 0, proc.stderr
     manifest = load_manifest(tmp_path / "fw")
     assert manifest["robot"] == "hexapod3"  # the default, as for simulate and evaluate
@@ -214,15 +221,27 @@ def test_cli_robot_servos_and_no_robot(tmp_path):
 
     bad = tmp_path / "bad.toml"
     bad.write_text("[left]\ntrim_us = inf\n")
-    proc = _cli("export", str(fwd), "--out", str(tmp_path / "fw2"), "--servos", str(bad))
+    proc = _cli(capsys, "export", str(fwd), "--out", str(tmp_path / "fw2"), "--servos", str(bad))
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "'trim_us' must be finite" in proc.stderr
     assert not (tmp_path / "fw2").exists()
 
     sal = tmp_path / "salamander.json"
     params.save(networks.salamander(2.0), sal)
-    proc = _cli("export", str(sal), "--out", str(tmp_path / "sal"), "--fixed-point")
+    proc = _cli(capsys, "export", str(sal), "--out", str(tmp_path / "sal"), "--fixed-point")
     assert proc.returncode == 2 and "--robot none" in proc.stderr and not (tmp_path / "sal").exists()
-    proc = _cli("export", str(sal), "--out", str(tmp_path / "sal"), "--fixed-point", "--robot", "none", "--servo-pins", "3,5")
+    proc = _cli(capsys, "export", str(sal), "--out", str(tmp_path / "sal"), "--fixed-point", "--robot", "none", "--servo-pins", "3,5")
     assert proc.returncode == 0, proc.stderr
     manifest = load_manifest(tmp_path / "sal")
     assert manifest["robot"] is None and [(s.pin, s.oscillator, s.sign) for s in manifest["servo_table"]] == [(3, 0, 1.0), (5, 1, 1.0)]
+
+
+def test_export_with_a_robot_reads_mujoco_but_never_mjx(tmp_path):
+    code = (
+        "import sys\n"
+        "from cpgjax import gaits\n"
+        "from cpgjax.export import export\n"
+        f"export([gaits.hexapod_gait('forward')], {str(tmp_path / 'fw')!r}, robot='hexapod3')\n"
+        "print('mujoco' in sys.modules, sorted(m for m in sys.modules if 'mjx' in m or 'warp' in m))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "True []"

@@ -284,7 +284,7 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     if len(pulses) == 0:
         raise FirmwareCheckError("the sketch produced no servo pulses in simavr")
     cfg = manifest["configs"][0]
-    T_us = int(round(cfg.T * 1e6))
+    T_us = round(cfg.T * 1e6)
     lo, hi = pulse_steps(pulses, out, len(servos), T_us)
     n_steps = int(hi.max()) + 1
     with jax.enable_x64(True):
@@ -294,7 +294,7 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     errs = [float(np.min(np.abs(w - want[a : b + 1, ch]))) for ch, w, a, b in zip(pulses[:, 0], width, lo, hi)]
     periods = [p for ch in range(len(servos)) for p in np.diff(pulses[pulses[:, 0] == ch, 1]) / F_CPU]
     result = {
-        "sketch_pulses": int(len(pulses)),
+        "sketch_pulses": len(pulses),
         "sketch_servo_max_err_us": max(errs),
         "sketch_frame_ms_min": float(np.min(periods) * 1e3),
         "sketch_frame_ms_max": float(np.max(periods) * 1e3),

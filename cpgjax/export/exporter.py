@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 import os
 import re
 import shutil
@@ -273,11 +272,12 @@ def _servo_types(mode: str) -> str:
 
 def _servo_data(servos: list[Servo], mode: str) -> str:
     if mode == "fixed":
-        q24 = lambda v: _c.int_literal(int(round(v * 2**24)), 32, True)  # noqa: E731
-        nums = lambda s: f"{q24(s.offset)}, {q24(s.lo)}, {q24(s.hi)}, {int(round(s.us_per_rad * 16))}L"  # noqa: E731
+        def nums(s: Servo) -> str:
+            q24 = [_c.int_literal(round(v * 2**24), 32, True) for v in (s.offset, s.lo, s.hi)]
+            return f"{', '.join(q24)}, {round(s.us_per_rad * 16)}L"
     else:
-        f = _c.float32
-        nums = lambda s: f"{f(s.offset)}, {f(s.lo)}, {f(s.hi)}, {f(s.us_per_rad)}"  # noqa: E731
+        def nums(s: Servo) -> str:
+            return ", ".join(_c.float32(v) for v in (s.offset, s.lo, s.hi, s.us_per_rad))
     rows = [f"    /* CPG_SERVO_{s.name.upper()}, pin {s.pin} */ {{ {s.oscillator}, {int(s.sign)}, {s.direction}, "
             f"{s.center_us}, {s.min_us}, {s.max_us}, {nums(s)} }}" for s in servos]
     if not rows:  # C has no empty arrays; CPG_N_SERVOS = 0 never reads it

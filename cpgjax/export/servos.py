@@ -20,8 +20,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from cpgjax.errors import ExportError, short_repr
 
@@ -78,8 +78,8 @@ class Servo:
     pin: int
     sign: float = 1.0
     offset: float = 0.0
-    lo: float = -math.pi / 2
-    hi: float = math.pi / 2
+    lo: float = -1.4  # rad: 1500 -+ 891 us, inside the default pulse range
+    hi: float = 1.4
     direction: int = 1
     center_us: int = NOMINAL_CENTER_US
     us_per_rad: float = 2000.0 / math.pi
@@ -242,7 +242,7 @@ def check_servos(servos: Sequence[Servo], n: int, fixed_point: bool) -> list[Ser
             raise ExportError(f"{where}: sign must be +1 or -1, got {s.sign!r}")
         if s.direction not in (-1, 1):
             raise ExportError(f"{where}: direction must be +1 or -1, got {s.direction!r}")
-        numbers = dict(offset=s.offset, lo=s.lo, hi=s.hi, us_per_rad=s.us_per_rad)
+        numbers = {"offset": s.offset, "lo": s.lo, "hi": s.hi, "us_per_rad": s.us_per_rad}
         for key, v in numbers.items():
             if not math.isfinite(v):
                 raise ExportError(f"{where}: {key} = {v} is not finite")
