@@ -26,7 +26,7 @@ def add_parser(sub):
     p.add_argument("--out", required=True, metavar="DIR", help="sketch folder to write (the sketch is DIR/DIR.ino)")
     p.add_argument("--robot", default="hexapod3", metavar="NAME",
                    help=f"registry robot whose servo signs, offsets and joint ranges the board applies, as the simulator does "
-                        f"(default hexapod3; {', '.join(robots.ROBOTS)}; '{NO_ROBOT}': oscillator k drives servo k, sign +1)")
+                        f"(default hexapod3; registry: {', '.join(robots.ROBOTS)}; '{NO_ROBOT}': oscillator k drives servo k, sign +1)")
     p.add_argument("--servos", metavar="FILE", help="servo mounting (TOML: pins, direction, trim_us, us_per_rad, pulse range; docs/firmware.md)")
     p.add_argument("--fixed-point", action="store_true", help="integer phases and a Q15 sine table (for networks the float update cannot run in time)")
     p.add_argument("--names", nargs="+", metavar="NAME", help="C names of the gaits, one per params file (default: each file's name)")

@@ -222,7 +222,7 @@ def _events(lines: list[str], watch: int) -> tuple[np.ndarray, list[bytes]]:
     return np.array([int(r[2]) for r in rows], np.int64), [bytes.fromhex(r[3]) for r in rows]
 
 
-def pulse_steps(pulses: np.ndarray, lines: list[str], n_servos: int, T_us: int) -> tuple[np.ndarray, np.ndarray]:
+def pulse_steps(pulses: np.ndarray, lines: list[str], T_us: int) -> tuple[np.ndarray, np.ndarray]:
     """Which step of the CPG each sketch pulse shows: rows (lo, hi) of the rollout
     (row 0: the initial state), equal unless the two rows gave the servo the same
     pulse. From the watched ``next_us`` (the loop adds CPG_T_US just before step k)
@@ -285,7 +285,7 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
         raise FirmwareCheckError("the sketch produced no servo pulses in simavr")
     cfg = manifest["configs"][0]
     T_us = round(cfg.T * 1e6)
-    lo, hi = pulse_steps(pulses, out, len(servos), T_us)
+    lo, hi = pulse_steps(pulses, out, T_us)
     n_steps = int(hi.max()) + 1
     with jax.enable_x64(True):
         theta = np.asarray(network.rollout(cfg.params, cfg.init, cfg.T, n_steps).theta)

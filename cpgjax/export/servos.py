@@ -153,7 +153,7 @@ def parse_mounting(text: str, actuators: Sequence[str], source: str = "servos fi
     named = [n for n, m in out.items() if m.pin is not None]
     if named and len(named) != len(out):
         missing = next(n for n, m in out.items() if m.pin is None)
-        raise ExportError(f"{source}: servo '{missing}' has no pin; give every servo a pin or none (then {', '.join(map(str, DEFAULT_PINS[:len(out)]))})")
+        raise ExportError(f"{source}: servo '{missing}' has no pin; give every servo a pin, or none for pins {', '.join(map(str, DEFAULT_PINS[:len(out)]))} in the robot's order")
     return out
 
 
