@@ -50,21 +50,44 @@ def _peak_bytes() -> int | None:
     return int(stats["peak_bytes_in_use"]) if "peak_bytes_in_use" in stats else None
 
 
-def mjx_figures(batches, seconds, repeats, remat, chunk, unroll=1):
+def _in_subspace(f, params, tangents: int | None):
+    """``(g, x0)``: the objective as a function of ``tangents`` variables moving the params
+    along fixed random directions (a search's free variables), at ``x0``; with ``None``,
+    ``f`` itself over every params leaf."""
+    import jax
+    import jax.numpy as jnp
+    from jax.flatten_util import ravel_pytree
+
+    if tangents is None:
+        return f, params
+    flat, unravel = ravel_pytree(params)
+    basis = jax.random.normal(jax.random.PRNGKey(0), (flat.size, tangents), flat.dtype) * 0.01
+    return (lambda z: f(unravel(flat + basis @ z))), jnp.zeros(tangents, flat.dtype)
+
+
+def mjx_figures(batches, seconds, repeats, remat, chunk, unroll=1, mode="reverse", tangents=None,
+                kinds=("forward", "gradient")):
     """Forward and gradient throughput of the objective for each batch (ascending, so the
-    process-wide peak memory after each is that batch's). Yields each figure when measured."""
+    process-wide peak memory after each is that batch's). Yields each figure when measured.
+
+    ``mode``: the gradient by reverse or forward mode (:mod:`cpgjax.autodiff`);
+    ``tangents``: differentiate with respect to that many variables instead of every
+    params leaf (forward mode's cost grows with it, reverse mode's hardly)."""
     import jax
     import jax.numpy as jnp
 
-    from cpgjax import robots, sim
+    from cpgjax import autodiff, robots, sim
 
     robot = robots.get_robot("hexapod3")
     params = sim._as_params(robot.gait("forward").params, jnp.float32)
     for batch in sorted(batches):
         f = sim.make_objective(robot, seconds, "forward", n_starts=batch, remat=remat, chunk=chunk, unroll=unroll)
-        for kind, fn in (("forward", jax.jit(f)), ("gradient", jax.jit(jax.value_and_grad(f)))):
+        g, x0 = _in_subspace(f, params, tangents)
+        fns = {"forward": jax.jit(f), "gradient": jax.jit(autodiff.value_and_grad(g, mode))}
+        for kind in kinds:
+            fn, arg = fns[kind], (params if kind == "forward" else x0)
             try:
-                compile_s, best = _best_time(fn, params, repeats)
+                compile_s, best = _best_time(fn, arg, repeats)
             except Exception as err:  # out of memory at the largest batches: say so and go on
                 fig = {"kind": kind, "batch": batch, "error": " ".join(str(err).split())[:240]}
                 print(f"{kind:8s} batch {batch:6d}: failed ({fig['error'][:80]})", flush=True)
@@ -132,6 +155,10 @@ def _variant(r: dict) -> str:
     parts = [] if r.get("remat", True) else ["no remat"]
     parts += [f"chunk {r['chunk']}"] if r.get("chunk") else []
     parts += [f"unroll {r['unroll']}"] if r.get("unroll", 1) > 1 else []
+    if r["kind"] == "gradient" and r.get("grad_mode", "reverse") != "reverse":
+        parts += [f"{r['grad_mode']} mode"]
+    if r["kind"] == "gradient" and r.get("tangents"):
+        parts += [f"{r['tangents']} variables"]
     parts += [r["label"]] if r.get("label") else []
     return ", ".join(parts) or "default"
 
@@ -168,6 +195,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-remat", action="store_true")
     ap.add_argument("--chunk", type=int, default=None)
     ap.add_argument("--unroll", type=int, default=1, help="CPG steps per scan iteration")
+    ap.add_argument("--mode", choices=("reverse", "forward"), default="reverse", help="gradient by reverse or forward mode")
+    ap.add_argument("--tangents", type=int, default=None, help="differentiate w.r.t. this many variables (default: every params leaf)")
+    ap.add_argument("--kinds", nargs="+", choices=("forward", "gradient"), default=["forward", "gradient"])
     ap.add_argument("--label", default="", help="names a variant in the records (e.g. an XLA flag tried)")
     ap.add_argument("--c-batch", type=int, default=1024, help="batch for MuJoCo C (0 skips it)")
     ap.add_argument("--threads", type=int, default=os.cpu_count())
@@ -184,7 +214,8 @@ def main(argv=None) -> int:
     plant = sim.load_plant(robots.get_robot("hexapod3"))
     context = {"benchmark": "gpu_scale", "name": a.name, "horizon_s": a.seconds, "remat": not a.no_remat,
                "chunk": a.chunk, "unroll": a.unroll, "substeps": plant.substeps, "timestep_s": plant.timestep,
-               "xla_flags": os.environ.get("XLA_FLAGS", ""), "label": a.label}
+               "xla_flags": os.environ.get("XLA_FLAGS", ""), "label": a.label,
+               "grad_mode": a.mode, "tangents": a.tangents}
     # MuJoCo C first (seconds on the CPU), then each MJX figure is recorded as it comes,
     # so a run cut short by a time limit keeps what it measured.
     c = mujoco_c_figures(plant, a.seconds, a.c_batch, a.threads) if a.c_batch else None
@@ -193,7 +224,7 @@ def main(argv=None) -> int:
         keep([{**context, "kind": "forward", "device": f"cpu:mujoco-c-{c['threads']}-threads", "batch": c["batch"],
                "steps_per_s": c["steps_per_s"], "peak_mem_bytes": None, "fd_gradient_s": c["fd_gradient_s"],
                "fd_params": FD_PARAMS}])
-    for fig in mjx_figures(a.batch, a.seconds, a.repeats, not a.no_remat, a.chunk, a.unroll):
+    for fig in mjx_figures(a.batch, a.seconds, a.repeats, not a.no_remat, a.chunk, a.unroll, a.mode, a.tangents, a.kinds):
         rec = {**context, "device": device, **fig}
         if c and fig["kind"] == "gradient" and "seconds_per_call" in fig:
             # Gradients per second of the same batched objective: autodiff vs MuJoCo C central FD
