@@ -209,10 +209,10 @@ def test_cli_evaluate_reports_a_diverged_simulation_not_a_score(tmp_path, monkey
                "--warmup", "0", "--json", "--save", str(save)])
     out, err = capsys.readouterr()
     assert rc == EXIT_FAILED == 3
-    result = json.loads(out.strip().splitlines()[-1])  # strict JSON: no NaN literals
+    result = json.loads(out)  # the whole of stdout, strict JSON: no NaN literals
     assert result["diverged"] is True and result["diverged_starts"] == 2
     assert result["objective"] is None and result["forward_m"] is None
     lines = [line for line in err.splitlines() if line.startswith("cpgjax")]
-    assert lines == ["cpgjax evaluate: error: the simulation diverged (NaN or inf state in 2 of 2 starts): no score; "
-                     "the model or the gait is unstable (timestep, stiffness, gains)"]
+    assert lines == [("cpgjax evaluate: error: the simulation diverged (NaN or inf state in 2 of 2 starts): no score; "
+                      "the model or the gait is unstable (timestep, stiffness, gains)")]
     assert not save.exists()

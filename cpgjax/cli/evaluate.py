@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from cpgjax.cli.common import add_source, finite_float, positive_float
 
@@ -102,7 +103,7 @@ def _diverged(robot, config, args, result: dict) -> int:
     result.pop("outputs", None)
     clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in result.items()}
     clean["objective"] = None
-    sys.stdout.write(json.dumps({"robot": robot.name, "source": config.name or args.params, **clean}) + "\n")
+    args.stdout.write(json.dumps({"robot": robot.name, "source": config.name or args.params, **clean}) + "\n")
     print(f"cpgjax evaluate: error: the simulation diverged (NaN or inf state in {result['diverged_starts']} of "
           f"{result['n_starts']} starts): no score; the model or the gait is unstable (timestep, stiffness, gains)",
           file=sys.stderr)
