@@ -296,3 +296,12 @@ def test_a_second_run_into_the_same_folder_is_refused(zygote, tmp_path):
     assert first.iterations == 8 and first.best_value == alone.best_value
     assert (out / "best.json").read_bytes() == (tmp_path / "alone" / "best.json").read_bytes()
     assert _bests(out) == _bests(tmp_path / "alone")
+
+
+def test_optimize_gives_back_the_callers_signal_handlers(tmp_path):
+    """In a process that goes on (a notebook, a test), Ctrl-C works as before afterwards."""
+    from cpgjax.cli import main
+
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    assert main(["optimize", str(write_job(tmp_path, iterations=2)), "--out", str(tmp_path / "run"), "--no-progress"]) == 0
+    assert {sig: signal.getsignal(sig) for sig in before} == before

@@ -80,9 +80,9 @@ class _Signals:
     def requested(self) -> bool:
         return self.signum is not None
 
-    def install(self) -> None:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self)
+    def install(self) -> dict:
+        """Handle both signals; returns the handlers they had."""
+        return {sig: signal.signal(sig, self) for sig in (signal.SIGINT, signal.SIGTERM)}
 
     def exit_code(self) -> int:
         return 128 + int(self.signum or signal.SIGINT)  # 130 SIGINT, 143 SIGTERM
@@ -104,12 +104,20 @@ def _peer_failed(err, out, processes: tuple[int, int]) -> None:
 
 
 def run(args) -> int:
-    from cpgjax import cache, jobs
-
     if args.resume and args.force:
         raise InputError("--resume and --force contradict each other")
     signals = _Signals()
-    signals.install()
+    previous = signals.install()
+    try:
+        return _run(args, signals)
+    finally:  # a caller in the same process (a test, a notebook) gets its own handlers back
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _run(args, signals: _Signals) -> int:
+    from cpgjax import cache, jobs
+
     signals.at_once = several = _distributed(args.job)
     job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed)
     if args.cache_dir or job.cache_dir:
