@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Callable
 
 from cpgjax import gaits, params as params_mod
+from cpgjax.network import MAX_SEED, check_seed
 from cpgjax.errors import InputError, JobError
 from cpgjax.errors import short_repr as _short
 from cpgjax.params import CPGConfig, CPGParams, CPGState
@@ -34,8 +35,8 @@ _LIMITS = {
     "X": (-params_mod.MAX_ANGLE, params_mod.MAX_ANGLE),
     "a_r": (1e-6, 1e3),
     "a_x": (1e-6, 1e3),
-    "w": (-1e3, 1e3),
-    "phi": (-1e3, 1e3),
+    "w": (-params_mod.MAX_COUPLING, params_mod.MAX_COUPLING),
+    "phi": (-params_mod.MAX_COUPLING, params_mod.MAX_COUPLING),
 }
 
 _TOP = {
@@ -59,6 +60,10 @@ _TOP = {
     "vary": list,
 }
 _REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
+# An evaluation longer than an hour of simulated time, or a population past a million,
+# is a unit or typing mistake; either would also exhaust memory before the first step.
+MAX_HORIZON = 3600.0  # s
+MAX_POPULATION = 1_000_000
 _BUDGET = {"sim_steps": int, "iterations": int}
 _GRADIENT = {
     "optimizer": str,
@@ -134,6 +139,8 @@ def _check_table(table: dict, schema: dict, source: str, prefix: str = "") -> No
             raise JobError(f"{source}: key '{prefix}{key}' must be {_type_name(want)}, got {_short(value)}")
         if want is float and not math.isfinite(value):
             raise JobError(f"{source}: key '{prefix}{key}' must be finite, got {value}")
+        if want is int and not -(2**63) <= value < 2**63:  # TOML's integers are 64-bit
+            raise JobError(f"{source}: key '{prefix}{key}' = {_short(value)} does not fit a 64-bit integer")
 
 
 def _positive(value, key: str, source: str):
@@ -198,6 +205,16 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     method = raw.get("method", "gradient")
     if method not in METHODS:
         raise JobError(f"{source}: key 'method' = '{method}' is not one of {', '.join(METHODS)}")
+    if raw["horizon"] > MAX_HORIZON:
+        raise JobError(f"{source}: key 'horizon' = {raw['horizon']:g} s is more than {MAX_HORIZON:g} s of simulated time per evaluation")
+    for table in ("", *METHODS):
+        where = raw if not table else raw.get(table, {})
+        if where.get("population", 0) > MAX_POPULATION:
+            raise JobError(f"{source}: key '{table + '.' if table else ''}population' = {where['population']} is more than {MAX_POPULATION:,}")
+    try:
+        check_seed(raw.get("seed", 0))
+    except InputError:
+        raise JobError(f"{source}: key 'seed' must be an integer from 0 to {MAX_SEED}, got {_short(raw['seed'])}") from None
     name = raw.get("name", Path(source).stem)
     job = Job(
         source=source,
@@ -269,6 +286,8 @@ def load(path: str | Path) -> Job:
         text = path.read_text()
     except OSError as err:
         raise JobError(f"{path}: cannot read ({err.strerror})") from None
+    except UnicodeDecodeError:
+        raise JobError(f"{path}: not a job file (not UTF-8 text)") from None
     return loads(text, str(path), str(path.parent))
 
 

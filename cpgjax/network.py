@@ -19,7 +19,12 @@ import numpy as np
 from cpgjax import integrate
 from cpgjax.oscillators import MODELS
 from cpgjax.errors import InputError, ParamsError
-from cpgjax.params import CPGConfig, CPGParams, CPGState
+from cpgjax.params import MAX_STATE, CPGConfig, CPGParams, CPGState, numbers_only
+
+# Steps one rollout may take: 27.8 h at the seed's T = 0.01 s, about 0.6 GB of float32
+# trajectory for 3 oscillators.
+MAX_STEPS = 10_000_000
+MAX_SEED = 2**32 - 1
 
 
 def _model(model: str):
@@ -114,6 +119,23 @@ class Perturbation:
     delta: Mapping[str, Sequence[float]]
 
 
+def check_steps(seconds: float, dt: float, what: str = "seconds") -> int:
+    """Steps of ``dt`` in ``seconds``; ParamsError past :data:`MAX_STEPS` (a run that
+    long cannot be held in memory, and is a unit mistake more often than a wish)."""
+    n_steps = int(round(seconds / dt))
+    if n_steps > MAX_STEPS:
+        raise ParamsError(f"{what} = {seconds:g} s is {n_steps:g} steps of {dt:g} s: more than the {MAX_STEPS:,} a run may take")
+    return n_steps
+
+
+def check_seed(seed, what: str = "seed") -> int:
+    """A seed as a random key holds it: jax.random keeps 32 bits, so 2**32 would give
+    the run of seed 0 and -1 that of 2**32 - 1, silently."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"{what} must be an integer from 0 to {MAX_SEED}, got {seed!r}")
+    return int(seed)
+
+
 def _step_index(time: float, dt: float, n_steps: int, what: str) -> int:
     if not np.isfinite(time) or time < 0:
         raise ParamsError(f"{what} time must be a finite number of seconds >= 0, got {time}")
@@ -144,9 +166,12 @@ def build_schedule(
         for field, delta in p.delta.items():
             if field not in kick:
                 raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(CPGState._fields)})")
-            delta = np.asarray(delta, float)
-            if delta.shape != (n,) or not np.all(np.isfinite(delta)):
-                raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers")
+            try:
+                delta = np.asarray(delta if numbers_only(delta) else None, float)
+            except (TypeError, ValueError, OverflowError):
+                delta = np.full(0, np.nan)
+            if delta.shape != (n,) or not np.all(np.abs(delta) <= MAX_STATE):
+                raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers within +-{MAX_STATE:g}")
             if k < n_steps:
                 kick[field][k] += delta
     return stacked, Schedule(index=index, kick=CPGState(**kick))
@@ -168,7 +193,7 @@ def simulate(
     """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on)."""
     if not np.isfinite(seconds) or seconds <= 0:
         raise ParamsError(f"seconds must be a positive finite number, got {seconds}")
-    n_steps = int(round(seconds / config.T))
+    n_steps = check_steps(seconds, config.T)
     if n_steps < 1:
         raise ParamsError(f"seconds = {seconds:g} is shorter than one step (T = {config.T:g} s)")
     integrate.get(method)

@@ -43,6 +43,11 @@ _INIT_KEYS = ("phi", "r", "dr", "x", "dx")
 MAX_T = 1.0  # s
 MAX_OMEGA = 200.0  # rad/s, about 32 Hz: far beyond any servo
 MAX_ANGLE = 2 * math.pi  # rad, for R and X
+# Couplings (1/s) and phase biases (rad), the bounds a job's [[vary]] may use; and any
+# initial state value: beyond these float32 (the simulator's and the firmware's)
+# resolves a phase no better than 1e-4 rad, so such a value is a mistake, not a gait.
+MAX_COUPLING = 1e3
+MAX_STATE = 1e3
 
 
 class CPGParams(NamedTuple):
@@ -117,10 +122,22 @@ def zero_state(n: int) -> CPGState:
 # --------------------------------------------------------------------------- validation
 
 
+def numbers_only(value: Any) -> bool:
+    """No strings, booleans or nulls where numbers belong: numpy would read "1.5" and
+    true as numbers, so a typo in a file would pass unnoticed."""
+    if isinstance(value, (list, tuple)):
+        return all(numbers_only(v) for v in value)
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "iuf"
+    return not isinstance(value, (str, bytes, bool, np.bool_, dict)) and value is not None
+
+
 def _array(value: Any, field: str, shape: tuple[int, ...], source: str) -> np.ndarray:
     try:
+        if not numbers_only(value):
+            raise TypeError
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParamsError(f"{source}: field '{field}' must be numbers, got {_short(value)}") from None
     if arr.shape != shape:
         want = "x".join(map(str, shape)) or "a scalar"
@@ -170,6 +187,10 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
     _check_range(params.omega, "omega", -MAX_OMEGA, MAX_OMEGA, source, "rad/s")
     _check_range(params.R, "R", 0.0, MAX_ANGLE, source, "rad")
     _check_range(params.X, "X", -MAX_ANGLE, MAX_ANGLE, source, "rad")
+    _check_range(params.w, "w", -MAX_COUPLING, MAX_COUPLING, source, "1/s")
+    _check_range(params.phi, "phi", -MAX_COUPLING, MAX_COUPLING, source, "rad")
+    for k, arr in zip(_INIT_KEYS, init):
+        _check_range(arr, f"init.{k}", -MAX_STATE, MAX_STATE, source, "rad/s" if k.startswith("d") else "rad")
     _check_range(params.a_r, "a_r", 1e-6, 1e3, source, "rad/s")
     _check_range(params.a_x, "a_x", 1e-6, 1e3, source, "rad/s")
     _check_range(T, "T", 1e-6, MAX_T, source, "s")
@@ -267,6 +288,8 @@ def load(path: str | os.PathLike) -> CPGConfig:
         text = path.read_text()
     except OSError as err:
         raise ParamsError(f"{path}: cannot read ({err.strerror})") from None
+    except UnicodeDecodeError:
+        raise ParamsError(f"{path}: not a params file (not UTF-8 text)") from None
     return loads(text, str(path))
 
 

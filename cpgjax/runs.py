@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Sequence
 
@@ -73,20 +75,28 @@ def load(path: str | Path) -> Run:
     path = Path(path)
     try:
         data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as err:
-        raise InputError(f"{path}: not a cpgjax run file ({err})") from None
-    with data:
-        if "format" not in data or str(data["format"]) != FORMAT:
-            raise InputError(f"{path}: not a cpgjax run file (format must be '{FORMAT}')")
-        joints = tuple(str(j) for j in data["joints"])
-        t, theta, phase = data["t"], data["theta"], data["phase"]
-        n = len(t)
-        for key, arr in (("theta", theta), ("phase", phase)):
-            if arr.shape != (n, len(joints)) or not np.all(np.isfinite(arr)):
-                raise InputError(f"{path}: field '{key}' must be {n}x{len(joints)} finite numbers")
-        feet = tuple(str(f) for f in data["feet"])
-        contact = data["contact"] if "contact" in data else None
-        if contact is not None and contact.shape != (n, len(feet)):
-            raise InputError(f"{path}: field 'contact' must be {n}x{len(feet)}")
-        torso = data["torso_xy"] if "torso_xy" in data else None
-        return Run(joints, t, theta, phase, feet, contact, torso, str(data["name"]))
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise TypeError("a single array, not an .npz archive")
+        with data:
+            return _from_npz(path, data)
+    except (OSError, ValueError, TypeError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as err:
+        # np.load reads members lazily, so a damaged archive fails on first access
+        raise InputError(f"{path}: not a cpgjax run file ({' '.join(str(err).split())})") from None
+
+
+def _from_npz(path: Path, data) -> Run:
+    """The run in an open archive (InputError for a missing or malformed field)."""
+    if "format" not in data or str(data["format"]) != FORMAT:
+        raise InputError(f"{path}: not a cpgjax run file (format must be '{FORMAT}')")
+    joints = tuple(str(j) for j in data["joints"])
+    t, theta, phase = data["t"], data["theta"], data["phase"]
+    n = len(t)
+    for key, arr in (("theta", theta), ("phase", phase)):
+        if arr.shape != (n, len(joints)) or not np.all(np.isfinite(arr)):
+            raise InputError(f"{path}: field '{key}' must be {n}x{len(joints)} finite numbers")
+    feet = tuple(str(f) for f in data["feet"])
+    contact = data["contact"] if "contact" in data else None
+    if contact is not None and contact.shape != (n, len(feet)):
+        raise InputError(f"{path}: field 'contact' must be {n}x{len(feet)}")
+    torso = data["torso_xy"] if "torso_xy" in data else None
+    return Run(joints, t, theta, phase, feet, contact, torso, str(data["name"]))

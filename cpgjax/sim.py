@@ -46,6 +46,7 @@ from cpgjax.robots import Robot
 # of the way to the lock a params set asks for; phi then shapes the gait it tests.
 DEFAULT_WARMUP = 10.0
 DEFAULT_STARTS = 16
+MAX_STARTS = 65536  # starts of one evaluation, a vmap batch: more is a typo, not a protocol
 DEFAULT_T = 0.01  # s, the seed's CPG step
 
 
@@ -112,7 +113,7 @@ class Plant:
 def _whole_steps(seconds: float, T: float, what: str) -> int:
     if not math.isfinite(seconds) or seconds < 0:
         raise InputError(f"{what} must be a finite number of seconds >= 0, got {seconds}")
-    n = int(round(seconds / T))
+    n = network.check_steps(seconds, T, what)
     if abs(n * T - seconds) > 1e-9 * max(1.0, seconds):
         raise InputError(f"{what} = {seconds:g} s is not a whole number of CPG steps (T = {T:g} s)")
     return n
@@ -152,6 +153,10 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
         if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
             raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
         j = int(m.actuator_trnid[a, 0])
+        if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+            kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
+            raise ModelError(f"{source}: actuator '{jm.actuator}' drives {kind} joint '{_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}'; "
+                             "an oscillator sets a hinge's angle (rad)")
         rng = m.jnt_range[j] if m.jnt_limited[j] else np.array([-np.inf, np.inf])
         if m.actuator_ctrllimited[a]:
             rng = np.array([max(rng[0], m.actuator_ctrlrange[a, 0]), min(rng[1], m.actuator_ctrlrange[a, 1])])
@@ -419,7 +424,9 @@ def phase_shifts(seed: int, n_starts: int, dtype=jnp.float32):
     """The cycle phase each start begins at, rad: stratified over [0, 2 pi) (one in each
     of n_starts equal bins, jittered within it by ``seed``), so the mean over starts of
     a periodic function of the start phase is close to its cycle average."""
-    u = jax.random.uniform(jax.random.PRNGKey(seed), (n_starts,), dtype)
+    if not 1 <= n_starts <= MAX_STARTS:
+        raise InputError(f"n_starts must be from 1 to {MAX_STARTS}, got {n_starts}")
+    u = jax.random.uniform(jax.random.PRNGKey(network.check_seed(seed)), (n_starts,), dtype)
     return (jnp.arange(n_starts, dtype=dtype) + u) * (2 * jnp.pi / n_starts)
 
 

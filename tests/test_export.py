@@ -196,7 +196,7 @@ def test_awkward_values_give_a_header_that_compiles(tmp_path):
     cfg = gaits.hexapod_gait("forward")
     odd = cfg.with_params(
         omega=np.array([30.0, 1e-30, -2.5e-7]),
-        w=np.array([[0.0, -0.0, 1e5], [3.0, 0.0, 1e-38], [0.5, 2.0, 0.0]]),
+        w=np.array([[0.0, -0.0, 1e3], [3.0, 0.0, 1e-38], [0.5, 2.0, 0.0]]),
         phi=np.array([[0.0, 1e-45, -math.pi], [math.pi, 0.0, 7.0], [100.0, -100.0, 0.0]]),
     ).replace(name="odd")
     for fixed_point in (False, True):
@@ -212,9 +212,9 @@ def test_awkward_values_give_a_header_that_compiles(tmp_path):
 
 
 def test_fixed_point_refuses_huge_weights(tmp_path):
-    # w = 1e5 at T = 0.01 advances a phase by far more than half a turn per step.
+    # w = 1e3 (the most a params file may hold) at T = 0.01 advances a phase by far more than half a turn per step.
     cfg = gaits.hexapod_gait("forward")
-    big = cfg.with_params(w=np.array([[0.0, 0.0, 1e5], [0.5, 0.0, 0.0], [0.5, 0.0, 0.0]]))
+    big = cfg.with_params(w=np.array([[0.0, 0.0, 1e3], [0.5, 0.0, 0.0], [0.5, 0.0, 0.0]]))
     with pytest.raises(ExportError, match="advance"):
         export([big], tmp_path / "big", fixed_point=True)
     assert not (tmp_path / "big").exists()

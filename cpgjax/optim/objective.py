@@ -25,7 +25,7 @@ import numpy as np
 
 from cpgjax import gaits, network
 from cpgjax.errors import InputError, JobError, short_repr
-from cpgjax.params import CPGConfig, CPGParams
+from cpgjax.params import MAX_OMEGA, CPGConfig, CPGParams
 
 
 class Objective(NamedTuple):
@@ -75,8 +75,8 @@ def _cpg_options(options: Mapping[str, Any], source: str) -> tuple[str, float]:
     omega = options.get("target_omega", 1.5 * gaits.DEFAULT_OMEGA)
     if not isinstance(gait, str) or gait not in gaits.GAITS:
         raise JobError(f"{source}: key 'options.target_gait' must be one of {', '.join(gaits.GAITS)}, got {gait!r}")
-    if isinstance(omega, bool) or not isinstance(omega, (int, float)) or not math.isfinite(omega):
-        raise JobError(f"{source}: key 'options.target_omega' must be a number (rad/s), got {omega!r}")
+    if isinstance(omega, bool) or not isinstance(omega, (int, float)) or not abs(omega) <= MAX_OMEGA:
+        raise JobError(f"{source}: key 'options.target_omega' must be a number (rad/s) within +-{MAX_OMEGA:g}, got {omega!r}")
     return gait, float(omega)
 
 
