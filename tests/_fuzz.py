@@ -11,7 +11,7 @@ import os
 import tomllib
 from pathlib import Path
 
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 
 from cpgjax import gaits, params
 from cpgjax.cli import main
@@ -20,8 +20,11 @@ from _jobs import TINY_JOB
 
 # 500 generated cases per property, the same ones on every run (derandomize: the seed
 # comes from the test's name), no per-case deadline (a first call imports MuJoCo), no
-# example database (CI runs from a clean checkout, so it would hide nothing).
-FUZZ = settings(max_examples=int(os.environ.get("CPGJAX_FUZZ_EXAMPLES", 500)), derandomize=True, deadline=None, database=None, print_blob=True,
+# example database (CI runs from a clean checkout, so it would hide nothing), and no
+# shrinking, which can take minutes per failure: the time stays bounded, and the
+# failing case is printed as it was generated.
+FUZZ = settings(max_examples=int(os.environ.get("CPGJAX_FUZZ_EXAMPLES", 500)), derandomize=True, deadline=None, database=None,
+                phases=[Phase.explicit, Phase.reuse, Phase.generate],
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much])
 
 
@@ -98,7 +101,7 @@ def _toml_value(v) -> str:
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(v, str):
-        return json.dumps(v)
+        return json.dumps(v, ensure_ascii=False)  # TOML has no surrogate-pair escapes
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, dict):

@@ -91,34 +91,34 @@ def out_of_range(draw):
 
 @st.composite
 def params_mutation(draw):
-    """(how to change the params dict, what the error may name)."""
+    """(how to change the params dict, what the error may name, the field it changes)."""
     kind = draw(st.sampled_from(["drop", "unknown", "type", "element type", "nan", "range", "shape", "joints", "format",
                                  "name", "meta"]))
     if kind == "drop":
         key = draw(st.sampled_from([k for k in BASE_PARAMS if k not in ("name",)] + list(INIT)))
-        return (lambda d: d["init"].pop(key[5:]) if key.startswith("init.") else d.pop(key)), {key.removeprefix("init.")}
+        return (lambda d: d["init"].pop(key[5:]) if key.startswith("init.") else d.pop(key)), {key.removeprefix("init.")}, key
     if kind == "unknown":
         key = draw(st.text(min_size=1, max_size=8).filter(lambda k: k not in BASE_PARAMS and k != "meta"))
         where = draw(st.sampled_from(["top", "init"]))
         if where == "init":
             key = key if key not in params.CPGState._fields else key + "_"
-            return (lambda d: d["init"].update({key: 0.0})), {f"init.{key}", "unknown field"}
-        return (lambda d: d.update({key: 1})), {key, "unknown field"}
+            return (lambda d: d["init"].update({key: 0.0})), {f"init.{key}", "unknown field"}, "unknown"
+        return (lambda d: d.update({key: 1})), {key, "unknown field"}, "unknown"
     if kind in ("type", "element type"):
         field, bad = draw(st.sampled_from(FIELDS)), draw(not_a_number)
-        return (lambda d: _set(d, field, bad if kind == "type" else _with_element(_get(d, field), bad))), {field}
+        return (lambda d: _set(d, field, bad if kind == "type" else _with_element(_get(d, field), bad))), {field}, field
     if kind == "nan":
         field, bad = draw(st.sampled_from(FIELDS)), draw(st.sampled_from([float("nan"), float("inf"), float("-inf")]))
-        return (lambda d: _set(d, field, _with_element(_get(d, field), bad))), {"NaN", "Infinity", field}
+        return (lambda d: _set(d, field, _with_element(_get(d, field), bad))), {"NaN", "Infinity", field}, field
     if kind == "range":
         field, bad = draw(out_of_range())
-        return (lambda d: _set(d, field, _with_element(_get(d, field), bad))), {field}
+        return (lambda d: _set(d, field, _with_element(_get(d, field), bad))), {field}, field
     if kind == "shape":
         field, how = draw(st.sampled_from(FIELDS)), draw(st.sampled_from(["shorter", "longer", "nested", "scalar"]))
 
         def reshape(d):
             v = _get(d, field)
-            if not isinstance(v, list):
+            if field in SCALARS:
                 v = [v, v] if how in ("shorter", "longer") else [v]
             elif how == "shorter":
                 v = v[:-1]
@@ -132,19 +132,19 @@ def params_mutation(draw):
                 v = [v]
             _set(d, field, v)
 
-        return reshape, {field}
+        return reshape, {field}, field
     if kind == "joints":
         bad = draw(st.sampled_from([[], ["middle", "middle", "right"], ["middle", 3, "right"], ["", "left", "right"],
                                     ["middle", "left"], ["a", "b", "c", "d"], "middle", None]))
-        return (lambda d: d.update(joints=bad)), {"joints", "omega"}
+        return (lambda d: d.update(joints=bad)), {"joints", "omega"}, "joints"
     if kind == "format":
         bad = draw(st.one_of(st.text(max_size=20).filter(lambda f: f != params.FORMAT), st.integers(), st.none()))
-        return (lambda d: d.update(format=bad)), {"format"}
+        return (lambda d: d.update(format=bad)), {"format"}, "format"
     if kind == "name":
         bad = draw(st.one_of(st.integers(), st.lists(st.text(max_size=3), max_size=2), st.booleans()))
-        return (lambda d: d.update(name=bad)), {"name"}
+        return (lambda d: d.update(name=bad)), {"name"}, "name"
     bad = draw(st.one_of(st.integers(), st.text(max_size=3), st.lists(st.integers(), max_size=2)))
-    return (lambda d: d.update(meta=bad)), {"meta"}
+    return (lambda d: d.update(meta=bad)), {"meta"}, "meta"
 
 
 @st.composite
@@ -159,7 +159,8 @@ def bad_params_file(draw):
     if whole == "not an object":
         return draw(st.sampled_from(["[]", "3", '"params"', "null", "[" + text + "]"])), {"object"}
     data, names = copy.deepcopy(BASE_PARAMS), set()
-    for mutate, named in draw(st.lists(params_mutation(), min_size=1, max_size=3)):
+    # Distinct fields: two changes of one field could cancel (shorter, then longer).
+    for mutate, named, _ in draw(st.lists(params_mutation(), min_size=1, max_size=3, unique_by=lambda m: m[2])):
         try:
             mutate(data)
         except (KeyError, AttributeError, TypeError, IndexError):  # an earlier mutation took what this one changes

@@ -33,6 +33,10 @@ Q_STATE = 26  # r, x, dr, dx
 Q_THETA = 24
 MAX_STATE = 8.0  # rad: init r and x beyond this would leave no room for R - r in Q26
 SIN_TABLE_BITS = 8
+# A gain constant needs this many mantissa steps: with one shift for all gaits, a gait
+# whose gain is 40x below another's got 13 steps, its convergence rate 3 % off, and theta
+# 3e-3 rad off the float64 rollout (tests/test_export_random.py); 512 keeps it under 1e-3.
+MIN_MANTISSA = 512
 
 
 def sine_table() -> np.ndarray:
@@ -120,8 +124,14 @@ def encode(configs: list[CPGConfig], names: list[str]) -> dict:
     # One shift per constant for all gaits, so the C shifts by a constant; a gait
     # with a smaller constant than the others gets a shorter mantissa.
     shifts = [min(constant(g["c"][q])[1] for g in gaits) for q in range(4)]
-    for g in gaits:
+    for g, cfg, name in zip(gaits, configs, names):
         g["m"] = [int(round(g["c"][q] * 2.0 ** (16 + shifts[q]))) for q in range(4)]
+        for q, label in enumerate(("a_r", "a_r", "a_x", "a_x")):
+            if g["c"][q] > 0 and g["m"][q] < MIN_MANTISSA:
+                raise ExportError(
+                    f"gait '{name}': {label} = {float(getattr(cfg.params, label)):g} rad/s is too small for the fixed-point "
+                    f"scale the exported gaits share ({g['m'][q]} steps, at least {MIN_MANTISSA}): export it on its own or in float"
+                )
     inits = []
     for cfg in configs:
         s = cfg.init
