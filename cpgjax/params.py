@@ -123,13 +123,14 @@ def zero_state(n: int) -> CPGState:
 
 
 def numbers_only(value: Any) -> bool:
-    """No strings, booleans or nulls where numbers belong: numpy would read "1.5" and
-    true as numbers, so a typo in a file would pass unnoticed."""
+    """No strings or booleans where numbers belong: numpy would read "1.5" and true as
+    numbers, so a typo in a file would pass unnoticed (a null becomes NaN, which the
+    finiteness check names)."""
     if isinstance(value, (list, tuple)):
         return all(numbers_only(v) for v in value)
     if isinstance(value, np.ndarray):
         return value.dtype.kind in "iuf"
-    return not isinstance(value, (str, bytes, bool, np.bool_, dict)) and value is not None
+    return not isinstance(value, (str, bytes, bool, np.bool_, dict))
 
 
 def _array(value: Any, field: str, shape: tuple[int, ...], source: str) -> np.ndarray:

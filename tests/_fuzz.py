@@ -11,19 +11,18 @@ import os
 import tomllib
 from pathlib import Path
 
+from _jobs import TINY_JOB
 from hypothesis import HealthCheck, Phase, settings
 
 from cpgjax import gaits, params
 from cpgjax.cli import main
-
-from _jobs import TINY_JOB
 
 # 500 generated cases per property, the same ones on every run (derandomize: the seed
 # comes from the test's name), no per-case deadline (a first call imports MuJoCo), no
 # example database (CI runs from a clean checkout, so it would hide nothing), and no
 # shrinking, which can take minutes per failure: the time stays bounded, and the
 # failing case is printed as it was generated.
-FUZZ = settings(max_examples=int(os.environ.get("CPGJAX_FUZZ_EXAMPLES", 500)), derandomize=True, deadline=None, database=None,
+FUZZ = settings(max_examples=int(os.environ.get("CPGJAX_FUZZ_EXAMPLES", "500")), derandomize=True, deadline=None, database=None,
                 phases=[Phase.explicit, Phase.reuse, Phase.generate],
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much])
 

@@ -206,5 +206,6 @@ int main(void) {{
             np.testing.assert_allclose(np.array(line.split(), float), ref, rtol=0, atol=1e-9)
     for name, line in zip(gaits.GAITS, lines[1::2]):
         err, max_phi = map(float, line.split())
+        print(f"{name}: max phase-difference error {err:.3g} rad, max |phi| {max_phi:.9g} rad")  # shown with pytest -s
         assert max_phi <= math.pi + 1e-6, name
         assert err < 1e-3, f"{name}: phase differences {err:.3g} rad from the float64 reference after 24 h"

@@ -21,6 +21,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from _fuzz import BASE_JOB, BASE_PARAMS, FUZZ, HEXAPOD_JOB, assert_refused, check_refusal, cli, to_toml, write_params
+from conftest import ROOT
 from hypothesis import example, given
 from hypothesis import strategies as st
 
@@ -28,9 +30,6 @@ from cpgjax import export, gaits, params, robots
 from cpgjax.errors import InputError
 from cpgjax.optim.objective import SIM_OPTIONS
 from cpgjax.params import MAX_ANGLE, MAX_COUPLING, MAX_OMEGA, MAX_STATE, MAX_T
-
-from _fuzz import BASE_JOB, BASE_PARAMS, FUZZ, HEXAPOD_JOB, assert_refused, check_refusal, cli, to_toml, write_params
-from conftest import ROOT
 
 pytestmark = pytest.mark.reliability
 
@@ -344,7 +343,7 @@ def _job_is_invalid(path: Path) -> None:
 
     try:
         job = jobs.load(path)
-        start, space, objective = jobs.build(job)
+        _, space, _ = jobs.build(job)
         jobs.make_method(job, space, 1)
     except InputError:
         return
