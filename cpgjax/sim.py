@@ -24,16 +24,18 @@ differentiates, see docs/sim.md):
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
+import sys
 from typing import TYPE_CHECKING, NamedTuple, Sequence
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from cpgjax import network, objectives
+from cpgjax import network, objectives, robots
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
@@ -51,8 +53,13 @@ DEFAULT_T = 0.01  # s, the seed's CPG step
 
 
 def _mjx():
-    # Imported lazily: importing MJX prints a warning about Warp and costs a second, and
-    # MuJoCo must not be imported before cpgjax.render.configure_gl has chosen a GL.
+    # Imported lazily: importing MJX costs a second, and MuJoCo must not be imported
+    # before cpgjax.render.configure_gl has chosen a GL. Without the Warp backend MJX
+    # prints "Failed to import warp" on stdout at import; it goes to stderr instead, so
+    # a program's stdout (a notebook cell's result, a script's JSON) stays its own.
+    if "mujoco.mjx" not in sys.modules:
+        with contextlib.redirect_stdout(sys.stderr):
+            import mujoco.mjx  # noqa: F401
     from mujoco import mjx
 
     return mjx
@@ -142,30 +149,13 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
         raise ModelError(
             f"{source}: CPG period T = {T:g} s is not a whole number of physics steps (timestep = {dt:g} s)"
         )
-    have = [_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
     ids, qadr, lo, hi = [], [], [], []
     for jm in robot.joints:
-        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, jm.actuator)
-        if a < 0:
-            raise ModelError(
-                f"{source}: no actuator '{jm.actuator}' for oscillator '{jm.oscillator}' (the model has: {', '.join(have) or 'none'})"
-            )
-        if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
-            raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
-        j = int(m.actuator_trnid[a, 0])
-        if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
-            kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
-            raise ModelError(f"{source}: actuator '{jm.actuator}' drives {kind} joint '{_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}'; "
-                             "an oscillator sets a hinge's angle (rad)")
-        rng = m.jnt_range[j] if m.jnt_limited[j] else np.array([-np.inf, np.inf])
-        if m.actuator_ctrllimited[a]:
-            rng = np.array([max(rng[0], m.actuator_ctrlrange[a, 0]), min(rng[1], m.actuator_ctrlrange[a, 1])])
-        if jm.clamp is not None:
-            rng = np.array([max(rng[0], jm.clamp[0]), min(rng[1], jm.clamp[1])])
-        ids.append(a)
-        qadr.append(int(m.jnt_qposadr[j]))
-        lo.append(rng[0])
-        hi.append(rng[1])
+        r = robots.resolve(m, jm, source)
+        ids.append(r.actuator)
+        qadr.append(int(m.jnt_qposadr[r.joint]))
+        lo.append(r.lo)
+        hi.append(r.hi)
     links = []
     for e in range(m.neq):
         if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and m.eq_obj2id[e] >= 0:
@@ -209,12 +199,7 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
 
 
 def load_model(path) -> mujoco.MjModel:
-    import mujoco
-
-    try:
-        return mujoco.MjModel.from_xml_path(str(path))
-    except ValueError as err:
-        raise ModelError(f"{path}: {' '.join(str(err).split())}") from None
+    return robots.load_model(path)
 
 
 @functools.lru_cache(maxsize=8)
