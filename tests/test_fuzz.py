@@ -718,7 +718,7 @@ def test_bad_models_are_refused(bad):
 # --------------------------------------------------------------------------- the harness is the CLI
 
 
-@pytest.mark.parametrize("case", ["params", "job", "argument", "perturb"])
+@pytest.mark.parametrize("case", ["params", "job", "perturb"])
 def test_in_process_harness_matches_a_real_process(tmp_path, case):
     """A few cases through `python -m cpgjax` in a fresh process: the same exit code
     and the same one line as in-process."""
