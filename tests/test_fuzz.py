@@ -358,6 +358,7 @@ def _job_is_invalid(path: Path) -> None:
 @example(bad=(to_toml({**BASE_JOB, "population": 10**12}), {"population"}))
 @example(bad=(to_toml({**BASE_JOB, "checkpoint_every": 10**30}), {"checkpoint_every"}))
 @example(bad=(b"\xff\xfe{", {"UTF-8"}))  # UnicodeDecodeError traceback
+@example(bad=(to_toml({**BASE_JOB, "options": {"target_omega": 400.0}}), {"options.target_omega"}))  # named the gait's field
 def test_bad_job_files_are_refused(bad):
     text, names, *start = bad
     tmp = _tmp()
@@ -510,6 +511,8 @@ def test_bad_arguments_are_refused(cli_tmp, data):
                      ["evaluate", "--gait", "forward", "--seconds", "1", "--starts", str(10**22)],
                      ["evaluate", "--gait", "forward", "--seconds", "1", "--seed", str(10**22)]):
             assert_refused(argv, names=("seconds", "warmup", "n_starts", "seed"))
+        (cli_tmp / "zip.npz").write_bytes(b"PK\x03\x04garbage")  # BadZipFile traceback
+        assert_refused(["plot", str(cli_tmp / "zip.npz"), "--out", str(cli_tmp / "x.png")], names=("zip.npz",), absent=[cli_tmp / "x.png"])
         return
     argv, names = data.draw(bad_argv(cli_tmp))
     before = sorted(p.name for p in cli_tmp.iterdir())
