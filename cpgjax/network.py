@@ -2,8 +2,9 @@
 
 Everything here is a pure function of explicit pytrees, so callers can ``jit``,
 ``vmap`` and ``grad`` it. A rollout is one ``lax.scan``; a schedule is data (an
-index of the parameter set active at each step, and a state kick added before
-each step), so switching gaits or perturbing the state does not recompile.
+index of the parameter set active at each step, a state kick added before each
+step, and, for params with drive maps, the drive each step runs at), so switching
+gaits, perturbing the state or changing the drive does not recompile.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from cpgjax import integrate
+from cpgjax import drive as drive_mod, integrate
 from cpgjax.oscillators import MODELS
 from cpgjax.errors import InputError, ParamsError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
@@ -29,8 +30,10 @@ def _model(model: str):
         raise InputError(f"unknown oscillator model '{model}' (choose from {', '.join(MODELS)})") from None
 
 
-def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase") -> CPGState:
-    """Advance the network by ``dt`` seconds."""
+def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase", drive=None) -> CPGState:
+    """Advance the network by ``dt`` seconds; params with drive maps run at ``drive``
+    (held over the step), params without ignore it."""
+    params = drive_mod.at(params, drive)
     derivative = _model(model).derivative
     return integrate.get(method)(lambda s: derivative(params, s), state, dt)
 
@@ -46,10 +49,12 @@ class Schedule(NamedTuple):
     Attributes:
       index: (n,) int, which of the stacked parameter sets drives step k.
       kick: CPGState of (n, N) arrays, added to the state just before step k.
+      drive: (n,) the drive step k runs at (params with drive maps), or None.
     """
 
     index: jax.Array
     kick: CPGState
+    drive: jax.Array | None = None
 
 
 class Trajectory(NamedTuple):
@@ -58,6 +63,7 @@ class Trajectory(NamedTuple):
     t: jax.Array  # (n+1,) s
     state: CPGState  # each (n+1, N)
     theta: jax.Array  # (n+1, N) rad
+    drive: np.ndarray | None = None  # (n+1,) the drive at each sample (host-side), if any
 
 
 def rollout(
@@ -78,16 +84,17 @@ def rollout(
     out = _model(model).output
 
     def body(state, xs):
+        d = None
         if schedule is None:
             p = params
         else:
-            k, kick = xs
+            k, kick, d = xs
             p = jax.tree.map(lambda a: a[k], params)
             state = jax.tree.map(jnp.add, state, kick)
-        new = step(p, state, dt, method, model)
+        new = step(p, state, dt, method, model, d)
         return new, (new, out(new))
 
-    xs = None if schedule is None else (schedule.index, schedule.kick)
+    xs = None if schedule is None else (schedule.index, schedule.kick, schedule.drive)
     _, (states, theta) = jax.lax.scan(body, init, xs, length=n_steps)
     states = jax.tree.map(lambda a0, a: jnp.concatenate([jnp.asarray(a0, a.dtype)[None], a]), init, states)
     t = jnp.arange(n_steps + 1) * dt
@@ -130,10 +137,16 @@ def build_schedule(
     n_steps: int,
     switches: Sequence[Switch] = (),
     perturbations: Sequence[Perturbation] = (),
+    drive: drive_mod.Command | None = None,
+    default_drive: float | None = None,
 ) -> tuple[CPGParams, Schedule]:
-    """Turn switches and perturbations into stacked params and a :class:`Schedule`."""
+    """Turn switches, perturbations and a drive command into stacked params and a
+    :class:`Schedule`. Params with drive maps run at ``drive`` (else at
+    ``default_drive`` throughout); params without must not be given a drive."""
     switches = sorted(switches, key=lambda s: s.time)
     sets = [base] + [s.params for s in switches]
+    if any((s.drive is None) != (base.drive is None) for s in sets):
+        raise ParamsError("a switch must keep the drive maps' presence: all parameter sets have drive maps or none does")
     stacked = jax.tree.map(lambda *a: np.stack([np.asarray(x, float) for x in a]), *sets)
     index = np.zeros(n_steps, np.int32)
     for i, s in enumerate(switches, start=1):
@@ -149,7 +162,22 @@ def build_schedule(
                 raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers")
             if k < n_steps:
                 kick[field][k] += delta
-    return stacked, Schedule(index=index, kick=CPGState(**kick))
+    return stacked, Schedule(index=index, kick=CPGState(**kick), drive=drive_steps(base, n_steps, dt, drive, default_drive))
+
+
+def drive_steps(params: CPGParams, n_steps: int, dt: float, drive: drive_mod.Command | None,
+                default_drive: float | None) -> np.ndarray | None:
+    """The drive of each step: the command's, else the default; None for params
+    without drive maps (which keeps their compiled program the drive-free one)."""
+    if params.drive is None:
+        if drive is not None:
+            raise ParamsError("a drive was given but these params have no drive maps (a cpgjax.params/2 file with a 'drive' object)")
+        return None
+    if drive is None:
+        if default_drive is None:
+            raise ParamsError("these params have drive maps: give a drive (a number, or a schedule over time)")
+        drive = drive_mod.constant_command(default_drive)
+    return drive_mod.per_step(drive, n_steps, dt)
 
 
 @functools.partial(jax.jit, static_argnames=("n_steps", "method", "model"))
@@ -164,8 +192,11 @@ def simulate(
     perturbations: Sequence[Perturbation] = (),
     method: str = "euler",
     model: str = "phase",
+    drive: drive_mod.Command | None = None,
 ) -> Trajectory:
-    """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on)."""
+    """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on).
+    Params with drive maps run at ``drive`` (a :class:`cpgjax.drive.Command`), by
+    default at the config's default drive."""
     if not np.isfinite(seconds) or seconds <= 0:
         raise ParamsError(f"seconds must be a positive finite number, got {seconds}")
     n_steps = int(round(seconds / config.T))
@@ -173,7 +204,12 @@ def simulate(
         raise ParamsError(f"seconds = {seconds:g} is shorter than one step (T = {config.T:g} s)")
     integrate.get(method)
     _model(model)
-    stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations)
+    stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations,
+                                       drive, config.default_drive)
     traj = _rollout_jit(stacked, config.init, config.T, n_steps, schedule, method, model)
     # Time on the host in float64, so that a float32 run still labels samples exactly.
-    return jax.tree.map(np.asarray, traj)._replace(t=np.arange(n_steps + 1) * config.T)
+    t = np.arange(n_steps + 1) * config.T
+    d = None
+    if schedule.drive is not None:
+        d = (drive or drive_mod.constant_command(config.default_drive)).at(t)
+    return jax.tree.map(np.asarray, traj)._replace(t=t, drive=d)

@@ -9,8 +9,15 @@ Two pytrees, following evosax's split between what is set and what evolves:
   amplitude and offset velocities.
 
 A :class:`CPGConfig` bundles both with what is not traced: joint names and the
-integration step ``T``. It is what a params file (``"format": "cpgjax.params/1"``)
-holds. Units are radians and seconds throughout.
+integration step ``T``. It is what a params file holds. Units are radians and seconds
+throughout.
+
+Params files: ``"format": "cpgjax.params/1"`` holds a network whose omega, R and X
+are constants. ``"cpgjax.params/2"`` may add a ``"drive"`` object: drive maps
+(:mod:`cpgjax.drive`) that make omega, R and X functions of one drive signal, and the
+drive used when a command gives none. A /1 file loads with no drive maps (its meaning
+is unchanged), and a config without drive maps is written as /1, byte for byte what
+earlier versions wrote; one with maps is written as /2.
 
 Index convention (the seed's): ``w[i][j]`` and ``phi[i][j]`` say how oscillator
 ``j`` influences oscillator ``i``.
@@ -27,16 +34,25 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from cpgjax import drive as drive_mod
 from cpgjax._io import atomic_write_text
 from cpgjax.errors import ParamsError
 from cpgjax.errors import short_repr as _short
 
-FORMAT = "cpgjax.params/1"
+FORMAT = "cpgjax.params/1"  # written for configs without drive maps
+FORMAT_DRIVE = "cpgjax.params/2"  # written for configs with them; reads /1 too
+FORMATS = (FORMAT, FORMAT_DRIVE)
 
 # Keys a params file may hold; anything else is a typo worth reporting.
 _REQUIRED = ("format", "joints", "omega", "w", "phi", "R", "X", "a_r", "a_x", "T", "init")
 _OPTIONAL = ("name", "meta")
+_OPTIONAL_2 = _OPTIONAL + ("drive",)
 _INIT_KEYS = ("phi", "r", "dr", "x", "dx")
+# The params file's "drive" object: the maps' fields plus the default drive. The
+# thresholds and the default are required; a missing *_hi holds the low value (no
+# change with the drive), a missing off_* 0 (saturate), a missing width 0 (sharp).
+_DRIVE_REQUIRED = ("default", "d_lo", "d_hi")
+_DRIVE_KEYS = ("default",) + drive_mod.FIELDS
 
 # Sanity bounds: a params file outside these is almost certainly a unit mistake
 # (degrees for radians, milliseconds for seconds), so we refuse it by name.
@@ -56,6 +72,9 @@ class CPGParams(NamedTuple):
       X: (N,) target offsets, rad.
       a_r: () amplitude convergence gain, rad/s.
       a_x: () offset convergence gain, rad/s.
+      drive: None, or a :class:`cpgjax.drive.DriveMap` that makes omega, R and X
+        functions of a drive signal (omega, R, X are then their values at the low
+        threshold). The rollouts evaluate the maps at each step's drive.
     """
 
     omega: Any
@@ -65,6 +84,30 @@ class CPGParams(NamedTuple):
     X: Any
     a_r: Any
     a_x: Any
+    drive: Any = None
+
+
+# Every parameter a job can name: CPGParams' arrays, then the drive maps' (unique names).
+PARAM_FIELDS = CPGParams._fields[:-1]
+NAMES = PARAM_FIELDS + drive_mod.FIELDS
+
+
+def arrays(params: CPGParams) -> dict[str, Any]:
+    """The parameter arrays by name, the drive maps' included when there are any."""
+    out = {f: getattr(params, f) for f in PARAM_FIELDS}
+    if params.drive is not None:
+        out.update(params.drive._asdict())
+    return out
+
+
+def with_arrays(params: CPGParams, **changes) -> CPGParams:
+    """A copy with some arrays (by the names of :func:`arrays`) replaced."""
+    mine = {k: v for k, v in changes.items() if k in PARAM_FIELDS}
+    maps = {k: v for k, v in changes.items() if k in drive_mod.FIELDS}
+    if maps and params.drive is None:
+        raise ParamsError(f"these params have no drive maps to set {', '.join(maps)} in")
+    drive = params.drive if not maps else params.drive._replace(**maps)
+    return params._replace(**mine, drive=drive)
 
 
 class CPGState(NamedTuple):
@@ -88,6 +131,8 @@ class CPGConfig:
       T: integration step, s.
       name: optional label (a gait name).
       meta: optional free-form provenance (for example what an optimiser found).
+      default_drive: the drive a rollout runs at when no command gives one; set
+        exactly when ``params.drive`` is.
     """
 
     joints: tuple[str, ...]
@@ -96,6 +141,7 @@ class CPGConfig:
     T: float
     name: str | None = None
     meta: dict | None = None
+    default_drive: float | None = None
 
     @property
     def n(self) -> int:
@@ -135,7 +181,7 @@ def _check_range(arr: np.ndarray, field: str, lo: float, hi: float, source: str,
     if np.any(arr < lo) or np.any(arr > hi):
         bad = arr[(arr < lo) | (arr > hi)].flat[0]
         raise ParamsError(
-            f"{source}: field '{field}' = {bad:g} is outside [{lo:g}, {hi:g}] {unit}"
+            f"{source}: field '{field}' = {bad:g} is outside [{lo:g}, {hi:g}]" + (f" {unit}" if unit else "")
         )
 
 
@@ -164,6 +210,7 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
         X=_array(p.X, "X", (n,), source),
         a_r=_array(p.a_r, "a_r", (), source),
         a_x=_array(p.a_x, "a_x", (), source),
+        drive=None if p.drive is None else _drive_maps(p.drive, n, joints, source),
     )
     init = CPGState(*(_array(getattr(s, k), f"init.{k}", (n,), source) for k in _INIT_KEYS))
     T = _array(config.T, "T", (), source)
@@ -177,7 +224,37 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
         raise ParamsError(f"{source}: field 'name' must be a string")
     if config.meta is not None and not isinstance(config.meta, dict):
         raise ParamsError(f"{source}: field 'meta' must be an object")
-    return CPGConfig(joints, params, init, float(T), config.name, config.meta)
+    default = config.default_drive
+    if params.drive is None:
+        if default is not None:
+            raise ParamsError(f"{source}: field 'drive.default' is set but there are no drive maps")
+    else:
+        if default is None:
+            raise ParamsError(f"{source}: missing field 'drive.default' (the drive used when no command gives one)")
+        default = float(_array(default, "drive.default", (), source))
+        _check_range(np.asarray(default), "drive.default", -drive_mod.MAX_DRIVE, drive_mod.MAX_DRIVE, source, "")
+    return CPGConfig(joints, params, init, float(T), config.name, config.meta, default)
+
+
+def _drive_maps(maps: Any, n: int, joints: tuple[str, ...], source: str) -> drive_mod.DriveMap:
+    if not isinstance(maps, drive_mod.DriveMap):
+        raise ParamsError(f"{source}: field 'drive' must be drive maps (cpgjax.drive.DriveMap)")
+    m = drive_mod.DriveMap(*(_array(getattr(maps, f), f"drive.{f}", (n,) if f in drive_mod.VECTOR_FIELDS else (), source)
+                             for f in drive_mod.FIELDS))
+    big = drive_mod.MAX_DRIVE
+    _check_range(m.d_lo, "drive.d_lo", -big, big, source, "")
+    _check_range(m.d_hi, "drive.d_hi", -big, big, source, "")
+    bad = np.flatnonzero(m.d_hi - m.d_lo < drive_mod.MIN_SPAN)
+    if bad.size:
+        i = int(bad[0])
+        raise ParamsError(f"{source}: field 'drive.d_hi' = {m.d_hi[i]:g} of '{joints[i]}' must be above its 'drive.d_lo' = {m.d_lo[i]:g}")
+    _check_range(m.omega_hi, "drive.omega_hi", -MAX_OMEGA, MAX_OMEGA, source, "rad/s")
+    _check_range(m.R_hi, "drive.R_hi", 0.0, MAX_ANGLE, source, "rad")
+    _check_range(m.X_hi, "drive.X_hi", -MAX_ANGLE, MAX_ANGLE, source, "rad")
+    _check_range(m.off_lo, "drive.off_lo", 0.0, 1.0, source, "")
+    _check_range(m.off_hi, "drive.off_hi", 0.0, 1.0, source, "")
+    _check_range(m.width, "drive.width", 0.0, big, source, "")
+    return m
 
 
 # --------------------------------------------------------------------------- files
@@ -186,7 +263,7 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
 def to_dict(config: CPGConfig) -> dict:
     """The params-file form of a config (JSON-ready, plain lists and floats)."""
     p, s = config.params, config.init
-    out: dict[str, Any] = {"format": FORMAT}
+    out: dict[str, Any] = {"format": FORMAT if p.drive is None else FORMAT_DRIVE}
     if config.name is not None:
         out["name"] = config.name
     out.update(
@@ -201,6 +278,9 @@ def to_dict(config: CPGConfig) -> dict:
         T=float(config.T),
         init={k: np.asarray(getattr(s, k), float).tolist() for k in _INIT_KEYS},
     )
+    if p.drive is not None:
+        out["drive"] = {"default": float(config.default_drive),
+                        **{f: np.asarray(getattr(p.drive, f), float).tolist() for f in drive_mod.FIELDS}}
     if config.meta is not None:
         out["meta"] = config.meta
     return out
@@ -216,11 +296,13 @@ def from_dict(data: Any, source: str = "params") -> CPGConfig:
     if not isinstance(data, dict):
         raise ParamsError(f"{source}: expected a JSON object at the top level")
     fmt = data.get("format")
-    if fmt != FORMAT:
-        raise ParamsError(f"{source}: field 'format' must be \"{FORMAT}\", got {_short(fmt)}")
+    if fmt not in FORMATS:
+        raise ParamsError(f"{source}: field 'format' must be \"{FORMAT}\" or \"{FORMAT_DRIVE}\", got {_short(fmt)}")
+    optional = _OPTIONAL if fmt == FORMAT else _OPTIONAL_2
     for key in data:
-        if key not in _REQUIRED and key not in _OPTIONAL:
-            raise ParamsError(f"{source}: unknown field '{key}'")
+        if key not in _REQUIRED and key not in optional:
+            hint = f" ({FORMAT} has no drive maps: use \"{FORMAT_DRIVE}\")" if key == "drive" else ""
+            raise ParamsError(f"{source}: unknown field '{key}'{hint}")
     for key in _REQUIRED:
         if key not in data:
             raise ParamsError(f"{source}: missing field '{key}'")
@@ -236,15 +318,35 @@ def from_dict(data: Any, source: str = "params") -> CPGConfig:
     joints = data["joints"]
     if not isinstance(joints, list):
         raise ParamsError(f"{source}: field 'joints' must be a list of names")
+    maps, default = (None, None) if "drive" not in data else _drive_from_dict(data["drive"], data, source)
     config = CPGConfig(
         joints=tuple(joints),
-        params=CPGParams(*(data[k] for k in CPGParams._fields)),
+        params=CPGParams(*(data[k] for k in PARAM_FIELDS), drive=maps),
         init=CPGState(*(init[k] for k in _INIT_KEYS)),
         T=data["T"],
         name=data.get("name"),
         meta=data.get("meta"),
+        default_drive=default,
     )
     return validate(config, source)
+
+
+def _drive_from_dict(section: Any, data: dict, source: str) -> tuple[drive_mod.DriveMap, Any]:
+    if not isinstance(section, dict):
+        raise ParamsError(f"{source}: field 'drive' must be an object with keys {', '.join(_DRIVE_KEYS)}")
+    for key in section:
+        if key not in _DRIVE_KEYS:
+            raise ParamsError(f"{source}: unknown field 'drive.{key}' (allowed: {', '.join(_DRIVE_KEYS)})")
+    for key in _DRIVE_REQUIRED:
+        if key not in section:
+            raise ParamsError(f"{source}: missing field 'drive.{key}'")
+    n = len(section["d_lo"]) if isinstance(section["d_lo"], list) else 0
+    defaults = {"omega_hi": data["omega"], "R_hi": data["R"], "X_hi": data["X"],
+                "off_lo": [0.0] * n, "off_hi": [0.0] * n, "width": 0.0}
+    maps = drive_mod.DriveMap(*(section.get(f, defaults.get(f)) for f in drive_mod.FIELDS))
+    if isinstance(section["default"], bool) or not isinstance(section["default"], (int, float)):
+        raise ParamsError(f"{source}: field 'drive.default' must be a number, got {_short(section['default'])}")
+    return maps, section["default"]
 
 
 def _reject_constant(token: str) -> float:
