@@ -39,6 +39,7 @@ and after the last. The CPG maths here imports no MuJoCo.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from typing import Any, NamedTuple
 
@@ -185,7 +186,7 @@ def command(times, values, what: str = "drive") -> Command:
             raise InputError(f"{what}: time {t:g} must be a finite number of seconds >= 0")
         if not math.isfinite(d) or abs(d) > MAX_DRIVE:
             raise InputError(f"{what}: drive {d:g} at t = {t:g} s must be finite, within +-{MAX_DRIVE:g}")
-    for a, b in zip(times, times[1:]):
+    for a, b in itertools.pairwise(times):
         if not b > a:
             raise InputError(f"{what}: times must increase, got {a:g} then {b:g}")
     return Command(tuple(times), tuple(values))

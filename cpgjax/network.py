@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import Mapping, NamedTuple, Sequence
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from cpgjax import drive as drive_mod, integrate
-from cpgjax.oscillators import MODELS
+from cpgjax import drive as drive_mod
+from cpgjax import integrate
 from cpgjax.errors import InputError, ParamsError
+from cpgjax.oscillators import MODELS
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
 

@@ -77,8 +77,10 @@ def plot_run(path: str | Path, run) -> None:
 
     Phase differences are relative to the first joint and wrapped to (-pi, pi], in rad.
     """
-    panels = ["joints", "phase"] + (["gait"] if run.contact is not None else []) + (["path"] if run.torso_xy is not None else [])
-    heights = {"joints": 2, "phase": 1.2, "gait": 0.25 * max(len(run.feet), 2), "path": 2.5}
+    drive = getattr(run, "drive", None)
+    panels = (["joints", "phase"] + (["drive"] if drive is not None else []) + (["gait"] if run.contact is not None else [])
+              + (["path"] if run.torso_xy is not None else []))
+    heights = {"joints": 2, "phase": 1.2, "drive": 0.8, "gait": 0.25 * max(len(run.feet), 2), "path": 2.5}
     fig, axes = subplots(len(panels), 1, figsize=(10, sum(heights[p] for p in panels) * 1.4 + 0.6),
                              height_ratios=[heights[p] for p in panels])
     axes = dict(zip(panels, np.atleast_1d(axes)))
@@ -98,6 +100,11 @@ def plot_run(path: str | Path, run) -> None:
     ax.set_ylabel("phase difference (rad)")
     ax.set_xlabel("time (s)")
     ax.legend(loc="upper right", ncol=max(1, len(run.joints) - 1))
+    if "drive" in axes:
+        ax = axes["drive"]
+        ax.plot(run.t, drive, color="k")
+        ax.set_ylabel("drive d")
+        ax.set_xlabel("time (s)")
     if "gait" in axes:
         ax = axes["gait"]
         dt = float(np.median(np.diff(run.t))) if len(run.t) > 1 else 1.0

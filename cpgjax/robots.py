@@ -105,12 +105,29 @@ class Robot:
             raise InputError(f"robot '{self.name}' has no gait '{name}' (choose from {', '.join(self.gaits)})")
         return self.gait_fn(name)
 
+    def hidden(self, config: CPGConfig) -> tuple[str, ...]:
+        """The config's hidden oscillators: those after the robot's, which drive no
+        actuator and only couple (the seed's "additional oscillators")."""
+        return tuple(config.joints[len(self.joints):])
+
     def check_config(self, config: CPGConfig) -> None:
-        """A params file must name this robot's oscillators in this order."""
-        if tuple(config.joints) != self.oscillators:
-            raise InputError(
-                f"params joints {list(config.joints)} do not match robot '{self.name}' oscillators {list(self.oscillators)}"
-            )
+        """A params file must name this robot's oscillators first, in this order; any
+        oscillators after them are hidden (they couple, drive no actuator)."""
+        joints, mine = tuple(config.joints), self.oscillators
+        if joints[: len(mine)] == mine:
+            return
+        extra = [j for j in joints if j not in mine]
+        missing = [j for j in mine if j not in joints]
+        if missing:
+            why = f"it lacks {', '.join(repr(j) for j in missing)}"
+        elif extra:
+            why = f"hidden oscillators ({', '.join(repr(j) for j in extra)}) must come after the robot's"
+        else:
+            why = "they are in another order"
+        raise InputError(
+            f"params joints {list(joints)} do not match robot '{self.name}' oscillators {list(mine)}: {why}"
+            " (the robot's come first, in that order; any after them are hidden: they couple, drive no actuator)"
+        )
 
 
 HEXAPOD3 = Robot(

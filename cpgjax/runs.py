@@ -32,6 +32,7 @@ class Run:
       contact: (n, F) bool, foot touching the floor.
       torso_xy: (n, 2) m, the torso's path in the world frame.
       name: label for titles.
+      drive: (n,) the drive each sample ran at (params with drive maps), if recorded.
     """
 
     joints: tuple[str, ...]
@@ -42,11 +43,13 @@ class Run:
     contact: np.ndarray | None = None
     torso_xy: np.ndarray | None = None
     name: str = ""
+    drive: np.ndarray | None = None
 
 
 def from_trajectory(joints: Sequence[str], traj, name: str = "") -> Run:
     """A CPG-only run from a :class:`cpgjax.network.Trajectory`."""
-    return Run(tuple(joints), np.asarray(traj.t), np.asarray(traj.theta), np.asarray(traj.state.phi), name=name)
+    drive = None if getattr(traj, "drive", None) is None else np.asarray(traj.drive)
+    return Run(tuple(joints), np.asarray(traj.t), np.asarray(traj.theta), np.asarray(traj.state.phi), name=name, drive=drive)
 
 
 def save(run: Run, path: str | Path) -> None:
@@ -63,6 +66,8 @@ def save(run: Run, path: str | Path) -> None:
         arrays["contact"] = np.asarray(run.contact, bool)
     if run.torso_xy is not None:
         arrays["torso_xy"] = np.asarray(run.torso_xy)
+    if run.drive is not None:
+        arrays["drive"] = np.asarray(run.drive, float)
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
     atomic_write_bytes(Path(path), buf.getvalue())
@@ -89,4 +94,7 @@ def load(path: str | Path) -> Run:
         if contact is not None and contact.shape != (n, len(feet)):
             raise InputError(f"{path}: field 'contact' must be {n}x{len(feet)}")
         torso = data["torso_xy"] if "torso_xy" in data else None
-        return Run(joints, t, theta, phase, feet, contact, torso, str(data["name"]))
+        drive = data.get("drive")
+        if drive is not None and (drive.shape != (n,) or not np.all(np.isfinite(drive))):
+            raise InputError(f"{path}: field 'drive' must be {n} finite numbers")
+        return Run(joints, t, theta, phase, feet, contact, torso, str(data["name"]), drive)

@@ -20,12 +20,19 @@ differentiates, see docs/sim.md):
    on the floor, and CPG + physics run for ``seconds``;
 4. metrics are averaged over the starts; the objective is a named metric, higher is
    better (:data:`cpgjax.objectives.OBJECTIVES`).
+
+Params with drive maps (:mod:`cpgjax.drive`) run at a drive command whose time counts
+from the end of the warm-up, like pushes; the warm-up runs at the command's drive at
+t = 0. Networks may have more oscillators than the robot has actuators: the registry's
+oscillators come first and drive the actuators, the rest (hidden oscillators) only
+couple (:meth:`cpgjax.robots.Robot.check_config`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import math
 from typing import TYPE_CHECKING, NamedTuple, Sequence
 
@@ -33,6 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from cpgjax import drive as drive_mod
 from cpgjax import network, objectives
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
@@ -72,7 +80,8 @@ class Plant:
       mjx_model: the same on the JAX device.
       T: CPG step, s.
       substeps: physics steps per CPG step.
-      actuators: actuator ids, one per oscillator.
+      actuators: actuator ids, one per registry oscillator (the network's first ones;
+        any oscillators after them are hidden and drive nothing).
       qadr: qpos address of each actuator's joint.
       sign, offset, lo, hi: (N,) the map ``clip(sign * theta + offset, lo, hi)``.
       links: joint equalities ``q[a] = c0 + c1 * q[b]`` as (a, b, c0, c1), used to
@@ -234,10 +243,12 @@ class Events(NamedTuple):
     Attributes:
       kick: CPGState of (n, N): added to the CPG state just before step k.
       push: (n, 6): force (N) and torque (N m), world frame, on the torso during step k.
+      drive: (n,) the drive step k runs at (params with drive maps), or None.
     """
 
     kick: CPGState
     push: jax.Array
+    drive: jax.Array | None = None
 
 
 class SimOut(NamedTuple):
@@ -248,8 +259,8 @@ class SimOut(NamedTuple):
       heading: (n+1,) torso yaw, rad (wrapped; objectives unwrap it).
       up_z: (n+1,) z component of the torso's up axis (1 upright, < 0 upside down).
       power: (n,) actuator mechanical power |torque x speed|, W, mean over substeps.
-      theta: (n, N) CPG set-points, rad.
-      ctrl: (n, N) actuator controls after sign, offset and clamp, rad.
+      theta: (n, N) CPG set-points of every oscillator (hidden ones included), rad.
+      ctrl: (n, A) actuator controls after sign, offset and clamp, rad.
       phase: (n, N) CPG phases, rad.
       contact: (n, F) foot touching the floor (``plant.foot_geoms`` order).
       qpos: (n, nq) generalised positions, for rendering and parity checks.
@@ -267,7 +278,12 @@ class SimOut(NamedTuple):
 
 
 def controls(plant: Plant, theta):
-    """Oscillator set-points -> actuator controls (sign, offset, clamp to the joint range)."""
+    """Oscillator set-points -> actuator controls (sign, offset, clamp to the joint range).
+    Only the first A oscillators (the registry's, one per actuator) drive; hidden ones
+    after them do not."""
+    n_act = len(plant.sign)
+    if theta.shape[-1] != n_act:
+        theta = theta[..., :n_act]
     return jnp.clip(plant.sign * theta + plant.offset, plant.lo, plant.hi)
 
 
@@ -353,11 +369,12 @@ def rollout(
 
     def body(carry, xs):
         state, d = carry
+        level = None
         if events is not None:
-            kick, push = xs
+            kick, push, level = xs
             state = jax.tree.map(jnp.add, state, kick)
             d = d.replace(xfrc_applied=d.xfrc_applied.at[plant.torso].set(push))
-        state = network.step(params, state, T)
+        state = network.step(params, state, T, drive=level)
         theta = network.output(state)
         ctrl = controls(plant, theta)
         d = d.replace(ctrl=ctrl)
@@ -370,7 +387,7 @@ def rollout(
 
     if remat:
         body = jax.checkpoint(body)
-    xs = None if events is None else (events.kick, events.push)
+    xs = None if events is None else (events.kick, events.push, events.drive)
     if chunk is None or chunk >= n_steps:
         (state, d), ys = jax.lax.scan(body, (cpg, data), xs, length=n_steps, unroll=unroll)
     else:
@@ -403,13 +420,14 @@ def rollout(
     return state, d, out
 
 
-def warm_up(params: CPGParams, init: CPGState, T: float, n_steps: int) -> CPGState:
-    """The CPG alone (no physics) for ``n_steps`` steps; returns the final state."""
+def warm_up(params: CPGParams, init: CPGState, T: float, n_steps: int, drive=None) -> CPGState:
+    """The CPG alone (no physics) for ``n_steps`` steps at a constant ``drive`` (params
+    with drive maps); returns the final state."""
     if n_steps == 0:
         return init
 
     def body(s, _):
-        return network.step(params, s, T), None
+        return network.step(params, s, T, drive=drive), None
 
     state, _ = jax.lax.scan(body, init, None, length=n_steps)
     return state
@@ -428,7 +446,7 @@ def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps:
     """The evaluation protocol's rollouts, one per phase shift; SimOut leaves get a
     leading axis of len(shifts)."""
 
-    warm = warm_up(params, init, plant.T, n_warm)
+    warm = warm_up(params, init, plant.T, n_warm, None if events is None or events.drive is None else events.drive[0])
 
     def one(shift):
         state = warm
@@ -453,7 +471,7 @@ def _check_objective(objective: str) -> None:
 
 
 def _as_params(params: CPGParams, dtype) -> CPGParams:
-    return CPGParams(*(jnp.asarray(a, dtype) for a in params))
+    return jax.tree.map(lambda a: jnp.asarray(a, dtype), params)
 
 
 def _as_events(events: Events | None, dtype) -> Events | None:
@@ -476,12 +494,15 @@ class Push(NamedTuple):
 
 
 def build_events(plant: Plant, n_steps: int, pushes: Sequence[Push] = (),
-                 perturbations: Sequence[network.Perturbation] = ()) -> Events | None:
-    """Host-side: pushes and CPG state perturbations as :class:`Events` arrays (None if
-    there are none, which keeps the rollout's compiled program the event-free one)."""
-    if not pushes and not perturbations:
+                 perturbations: Sequence[network.Perturbation] = (), *, n_osc: int | None = None,
+                 drive: np.ndarray | None = None) -> Events | None:
+    """Host-side: pushes, CPG state perturbations and the drive of each step (``drive``,
+    (n_steps,), from :func:`cpgjax.network.drive_steps`) as :class:`Events` arrays (None
+    if there are none, which keeps the rollout's compiled program the event-free one).
+    ``n_osc``: oscillators in the network (default one per actuator)."""
+    if not pushes and not perturbations and drive is None:
         return None
-    n = len(plant.robot.joints)
+    n = len(plant.robot.joints) if n_osc is None else n_osc
     _, sched = network.build_schedule(
         CPGParams(*(np.zeros(s) for s in [(n,), (n, n), (n, n), (n,), (n,), (), ()])),
         n, plant.T, n_steps, (), perturbations)
@@ -497,7 +518,11 @@ def build_events(plant: Plant, n_steps: int, pushes: Sequence[Push] = (),
         if k0 >= n_steps:
             raise InputError(f"push at t = {p.time:g} s is after the end of the run ({n_steps * plant.T:g} s)")
         push[k0:k1, :3] += force
-    return Events(kick=sched.kick, push=push)
+    if drive is not None:
+        drive = np.asarray(drive, float)
+        if drive.shape != (n_steps,) or not np.all(np.isfinite(drive)):
+            raise InputError(f"drive must be {n_steps} finite numbers, one per CPG step")
+    return Events(kick=sched.kick, push=push, drive=drive)
 
 
 def make_objective(
@@ -515,6 +540,7 @@ def make_objective(
     truncate: bool = False,
     unroll: int = 1,
     pushes: Sequence[Push] = (),
+    drive: drive_mod.Command | None = None,
     dtype=jnp.float32,
 ):
     """``f(params) -> scalar``: the mean over ``n_starts`` starts of the named objective
@@ -533,6 +559,8 @@ def make_objective(
       remat, chunk, truncate, unroll: see :func:`rollout`.
       pushes: shoves on the torso (:class:`Push`), the same in every start: a gait
         tuned with them has to keep walking when pushed.
+      drive: the drive command (params with drive maps; time from the end of the
+        warm-up). Params without maps take none.
       dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
 
     Returns:
@@ -553,7 +581,8 @@ def make_objective(
     init = CPGState(*(jnp.asarray(a, dtype) for a in init))
     shifts = phase_shifts(seed, n_starts, dtype)
     pick = objectives.OBJECTIVES[objective]
-    events = _as_events(build_events(plant, n_steps, pushes), dtype)
+    levels = None if drive is None else drive_mod.per_step(drive, n_steps, T)
+    events = _as_events(build_events(plant, n_steps, pushes, n_osc=len(init.phi), drive=levels), dtype)
 
     def with_shifts(params: CPGParams, start_shifts):
         outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
@@ -597,6 +626,7 @@ def evaluate(
     pushes: Sequence[Push] = (),
     perturbations: Sequence[network.Perturbation] = (),
     return_outputs: bool = False,
+    drive: drive_mod.Command | None = None,
 ) -> dict:
     """Run the evaluation protocol for a params file and return its metrics.
 
@@ -609,6 +639,10 @@ def evaluate(
       starts), fell (any start fell), fell_fraction, objective, objective_name,
       physics_steps (simulator steps this evaluation took), n_starts, seconds, seed;
       with ``return_outputs`` also ``outputs`` (SimOut of numpy arrays, one per start).
+      Params with drive maps run at ``drive`` (default: the config's default drive);
+      given a command, the result also has ``drive`` (the command as text) and
+      ``segments``: the same metrics for each stretch between consecutive breakpoints
+      (``t0``, ``t1`` s from the end of the warm-up, drives ``d0``, ``d1`` at them).
     """
     _check_objective(objective)
     robot.check_config(config)
@@ -619,7 +653,8 @@ def evaluate(
     if n_starts < 1:
         raise InputError(f"n_starts must be >= 1, got {n_starts}")
     n_warm = _whole_steps(warmup, plant.T, "warmup")
-    events = build_events(plant, n_steps, pushes, perturbations)
+    levels = network.drive_steps(config.params, n_steps, plant.T, drive, config.default_drive)
+    events = build_events(plant, n_steps, pushes, perturbations, n_osc=config.n, drive=levels)
     dtype = jnp.float32 if not jax.config.jax_enable_x64 else jnp.float64
     params = _as_params(config.params, dtype)
     init = CPGState(*(jnp.asarray(a, dtype) for a in config.init))
@@ -630,6 +665,9 @@ def evaluate(
     result["fell"] = bool(np.any(np.asarray(per["fell"])))
     result.update(objective_name=objective, physics_steps=int(n_starts * n_steps * plant.substeps),
                   n_starts=n_starts, seconds=float(seconds), seed=int(seed))
+    if drive is not None:
+        result["drive"] = str(drive)
+        result["segments"] = segment_metrics(plant, drive, outs, seconds)
     if not all(np.isfinite(v) for k, v in result.items() if isinstance(v, float)):
         result["nan"] = True
     if return_outputs:
@@ -637,11 +675,35 @@ def evaluate(
     return result
 
 
+def segment_metrics(plant: Plant, drive: drive_mod.Command, outs: SimOut, seconds: float) -> list[dict]:
+    """Means over starts of the metrics of each stretch between the command's breakpoints
+    (and the run's start and end); ``fell`` is whether any start fell in it."""
+    out = []
+    edges = drive.breakpoints(seconds)
+    for t0, t1 in itertools.pairwise(edges):
+        k0, k1 = round(t0 / plant.T), round(t1 / plant.T)
+        if k1 <= k0:
+            continue
+        # pos, heading and up_z hold n + 1 samples (index 0 the start), the rest n steps.
+        part = SimOut(*(a[:, k0 : k1 + 1] if f in ("pos", "heading", "up_z") else a[:, k0:k1]
+                        for f, a in zip(SimOut._fields, outs)))
+        per = batch_metrics(plant, part)
+        row = {"t0": t0, "t1": t1, "d0": float(drive.at(t0)), "d1": float(drive.at(t1))}
+        row.update({k: float(np.mean(np.asarray(v, float))) for k, v in per.items() if k != "fell"})
+        row["fell_fraction"] = float(np.mean(np.asarray(per["fell"], float)))
+        row["fell"] = bool(np.any(np.asarray(per["fell"])))
+        out.append(row)
+    return out
+
+
 def grad(robot: Robot, config: CPGConfig, seconds: float, seed: int = 0, objective: str = "forward",
          n_starts: int = DEFAULT_STARTS, warmup: float = DEFAULT_WARMUP) -> tuple[float, CPGParams]:
-    """The objective :func:`evaluate` reports and its gradient w.r.t. the CPG params."""
+    """The objective :func:`evaluate` reports and its gradient w.r.t. the CPG params
+    (params with drive maps at their default drive)."""
     robot.check_config(config)
-    f = make_objective(robot, seconds, objective, n_starts, seed, init=config.init, warmup=warmup, T=float(config.T))
+    drive = None if config.default_drive is None else drive_mod.constant_command(config.default_drive)
+    f = make_objective(robot, seconds, objective, n_starts, seed, init=config.init, warmup=warmup, T=float(config.T),
+                       drive=drive)
     check_differentiable(f.plant)
     value, g = _value_and_grad(f)(jax.tree.map(jnp.asarray, config.params))
     return float(value), jax.tree.map(np.asarray, g)
@@ -657,14 +719,17 @@ def foot_names(plant: Plant) -> tuple[str, ...]:
     return tuple(_name(plant.mj_model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in plant.foot_geoms)
 
 
-def to_run(plant: Plant, config: CPGConfig, outputs: SimOut, start: int = 0):
+def to_run(plant: Plant, config: CPGConfig, outputs: SimOut, start: int = 0, drive: drive_mod.Command | None = None):
     """One start of an evaluation as a :class:`cpgjax.runs.Run` (for ``cpgjax plot``);
-    time counts from the end of the warm-up."""
+    time counts from the end of the warm-up. With drive maps the run records the
+    drive each step ran at (``drive``, else the config's default)."""
     from cpgjax import runs
 
     pick = jax.tree.map(lambda a: np.asarray(a[start]), outputs)
     n = len(pick.theta)
+    levels = network.drive_steps(config.params, n, plant.T, drive, config.default_drive)
     return runs.Run(
         joints=tuple(config.joints), t=np.arange(1, n + 1) * plant.T, theta=pick.theta, phase=pick.phase,
         feet=foot_names(plant), contact=pick.contact, torso_xy=pick.pos[1:, :2], name=config.name or "",
+        drive=levels,
     )

@@ -30,7 +30,22 @@ def add_source(parser: argparse.ArgumentParser) -> None:
     """--gait NAME | --params FILE, exactly one."""
     group = parser.add_mutually_exclusive_group(required=True)
     group.add_argument("--gait", metavar="NAME", help=f"a built-in gait ({', '.join(gaits.GAITS)})")
-    group.add_argument("--params", metavar="FILE", help="a params file (cpgjax.params/1 JSON)")
+    group.add_argument("--params", metavar="FILE", help="a params file (cpgjax.params/1 or /2 JSON)")
+
+
+DRIVE_HELP = ("drive for params with drive maps: a number (constant) or T=D pairs, e.g. 0=1,10=3 "
+              "(linear in time between them, held outside; s from the start")
+
+
+def add_drive(parser: argparse.ArgumentParser, start: str = "the run") -> None:
+    parser.add_argument("--drive", metavar="D|T=D,..", help=f"{DRIVE_HELP} of {start})")
+
+
+def parse_drive(args: argparse.Namespace):
+    """The --drive command, or None. Raises InputError (one line) if malformed."""
+    from cpgjax import drive
+
+    return None if getattr(args, "drive", None) is None else drive.parse(args.drive)
 
 
 def load_source(args: argparse.Namespace) -> params.CPGConfig:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from cpgjax.cli.common import add_source, finite_float, positive_float
+from cpgjax.cli.common import add_drive, add_source, finite_float, parse_drive, positive_float
 
 
 def add_robot_args(p, seconds_help: str) -> None:
@@ -43,6 +43,7 @@ def add_parser(sub):
                    help="push the torso with a world-frame force (N) from T for DUR seconds (repeatable)")
     p.add_argument("--perturb", action="append", default=[], metavar="T=JSON",
                    help="add CPG state deltas at T seconds of the physics run, e.g. 1='{\"phi\": [1,0,0]}' (repeatable)")
+    add_drive(p, "the physics run, after the warm-up, which runs at the drive of t = 0; --json then adds metrics per segment between breakpoints")
     p.add_argument("--save", metavar="RUN.npz", help="save the first start's run (joints, phases, contacts, torso path) for `cpgjax plot`")
     p.add_argument("--video", metavar="FILE", help="render the first start to .mp4 or .gif")
     return p
@@ -67,12 +68,14 @@ def run(args) -> int:
 
     check_output_path(args.save, (".npz",), "--save")
     check_output_path(args.video, render.SUFFIXES, "--video")
+    drive = parse_drive(args)
     robot, config = load_robot_source(args)
     want = bool(args.save or args.video)
     result = sim.evaluate(
         robot, config, args.seconds, seed=args.seed, objective=args.objective, n_starts=args.starts,
         warmup=args.warmup, pushes=[_push(t) for t in args.push],
         perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb], return_outputs=want,
+        drive=drive,
     )
     if want:
         outputs = result.pop("outputs")
@@ -80,7 +83,7 @@ def run(args) -> int:
         if args.save:
             from cpgjax import runs
 
-            runs.save(sim.to_run(plant, config, outputs), args.save)
+            runs.save(sim.to_run(plant, config, outputs, drive=drive), args.save)
         if args.video:
             render.write_rollout_video(plant, outputs.qpos[0], args.video)
     result = {"robot": robot.name, "source": config.name or args.params, **result}

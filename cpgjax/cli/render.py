@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cpgjax.cli.common import add_source, finite_float, positive_float
+from cpgjax.cli.common import add_drive, add_source, finite_float, parse_drive, positive_float
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -28,6 +28,7 @@ def add_parser(sub):
     p.add_argument("--warmup", type=finite_float, default=sim.DEFAULT_WARMUP,
                    help=f"CPG-only seconds before the physics starts (default {sim.DEFAULT_WARMUP:g}; 0 starts from rest)")
     p.add_argument("--seed", type=int, default=0, help="fixes the start's phase (default 0)")
+    add_drive(p, "the physics run, after the warm-up")
     p.add_argument("--fps", type=positive_float, default=render.DEFAULT_FPS,
                    help=f"frames per second, rounded to whole CPG steps (default {render.DEFAULT_FPS:g})")
     p.add_argument("--size", type=_size, default=render.DEFAULT_SIZE, metavar="WxH",
@@ -43,7 +44,8 @@ def run(args) -> int:
     from cpgjax.cli.evaluate import load_robot_source
 
     check_output_path(args.out, render.SUFFIXES, "--out")
+    drive = parse_drive(args)
     robot, config = load_robot_source(args)
     render.render_config(robot, config, args.seconds, args.out, warmup=args.warmup, seed=args.seed,
-                         fps=args.fps, width=args.size[0], height=args.size[1])
+                         fps=args.fps, width=args.size[0], height=args.size[1], drive=drive)
     return 0

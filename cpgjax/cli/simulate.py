@@ -5,7 +5,15 @@ from __future__ import annotations
 import json
 import sys
 
-from cpgjax.cli.common import add_source, check_output_path, finite_float, load_source, positive_float
+from cpgjax.cli.common import (
+    add_drive,
+    add_source,
+    check_output_path,
+    finite_float,
+    load_source,
+    parse_drive,
+    positive_float,
+)
 from cpgjax.errors import InputError
 
 
@@ -41,6 +49,7 @@ def add_parser(sub):
     p.add_argument("--method", choices=("euler", "rk4"), default="euler", help="integrator (default: euler, as the seed)")
     p.add_argument("--switch", action="append", default=[], metavar="T=GAIT|FILE", help="switch parameters at T seconds (repeatable)")
     p.add_argument("--perturb", action="append", default=[], metavar="T=JSON", help="add state deltas at T seconds, e.g. 5='{\"phi\": [1,0,0]}' (repeatable)")
+    add_drive(p)
     p.add_argument("--csv", metavar="FILE", help="write t (s) and one column per joint (degrees)")
     p.add_argument("--plot", metavar="FILE.png", help="plot joint angles and state variables")
     p.add_argument("--save", metavar="RUN.npz", help="save the run for `cpgjax plot`")
@@ -53,6 +62,7 @@ def run(args) -> int:
     check_output_path(args.csv, (".csv",), "--csv")
     check_output_path(args.plot, (".png",), "--plot")
     check_output_path(args.save, (".npz",), "--save")
+    drive = parse_drive(args)
     config = load_source(args)
     switches = []
     for text in args.switch:
@@ -62,7 +72,7 @@ def run(args) -> int:
             raise InputError(f"--switch {what}: joints {list(other.joints)} differ from {list(config.joints)}")
         switches.append(network.Switch(t, other.params))
     perturbations = [network.Perturbation(*_perturb(text)) for text in args.perturb]
-    traj = network.simulate(config, args.seconds, switches, perturbations, method=args.method)
+    traj = network.simulate(config, args.seconds, switches, perturbations, method=args.method, drive=drive)
     if args.csv:
         from cpgjax.plots import write_joint_csv
 
@@ -70,12 +80,16 @@ def run(args) -> int:
     if args.plot:
         from cpgjax.plots import plot_cpg
 
-        plot_cpg(args.plot, config, traj, events=[s.time for s in switches] + [p.time for p in perturbations])
+        marks = [] if drive is None else [t for t in drive.times if 0 < t < args.seconds]
+        plot_cpg(args.plot, config, traj, events=[s.time for s in switches] + [p.time for p in perturbations] + marks)
     if args.save:
         from cpgjax import runs
 
         runs.save(runs.from_trajectory(config.joints, traj, config.name or ""), args.save)
     if not (args.csv or args.plot or args.save):
         final = {j: float(v) for j, v in zip(config.joints, traj.theta[-1])}
-        sys.stdout.write(json.dumps({"seconds": float(traj.t[-1]), "final_theta_rad": final}) + "\n")
+        out = {"seconds": float(traj.t[-1]), "final_theta_rad": final}
+        if traj.drive is not None:
+            out["final_drive"] = float(traj.drive[-1])
+        sys.stdout.write(json.dumps(out) + "\n")
     return 0
