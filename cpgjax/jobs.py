@@ -18,15 +18,18 @@ import tomllib
 from pathlib import Path
 from typing import Callable
 
-from cpgjax import gaits, params as params_mod
+from cpgjax import drive as drive_mod
+from cpgjax import gaits
+from cpgjax import params as params_mod
 from cpgjax.errors import InputError, JobError
 from cpgjax.errors import short_repr as _short
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
 METHODS = ("gradient", "cmaes", "random")
-_VECTOR = ("omega", "R", "X")
+_DRIVE_VECTOR = ("d_lo", "d_hi", "omega_hi", "R_hi", "X_hi", "off_lo", "off_hi")  # drive maps (cpgjax.drive)
+_VECTOR = ("omega", "R", "X") + _DRIVE_VECTOR
 _MATRIX = ("w", "phi")
-_SCALAR = ("a_r", "a_x")
+_SCALAR = ("a_r", "a_x", "width")
 # What a params file accepts, so that any point of the box is a valid best.json.
 _LIMITS = {
     "omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA),
@@ -36,6 +39,14 @@ _LIMITS = {
     "a_x": (1e-6, 1e3),
     "w": (-1e3, 1e3),
     "phi": (-1e3, 1e3),
+    "d_lo": (-drive_mod.MAX_DRIVE, drive_mod.MAX_DRIVE),
+    "d_hi": (-drive_mod.MAX_DRIVE, drive_mod.MAX_DRIVE),
+    "omega_hi": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA),
+    "R_hi": (0.0, params_mod.MAX_ANGLE),
+    "X_hi": (-params_mod.MAX_ANGLE, params_mod.MAX_ANGLE),
+    "off_lo": (0.0, 1.0),
+    "off_hi": (0.0, 1.0),
+    "width": (0.0, drive_mod.MAX_DRIVE),
 }
 
 _TOP = {
@@ -152,9 +163,9 @@ def _vary(items: list, source: str) -> tuple[VarySpec, ...]:
             raise JobError(f"{source}: key '{key}' must be a table ([[vary]])")
         _check_table(item, _VARY, source, f"{key}.")
         if "param" not in item:
-            raise JobError(f"{source}: missing key '{key}.param' (one of {', '.join(CPGParams._fields)})")
-        if item["param"] not in CPGParams._fields:
-            raise JobError(f"{source}: key '{key}.param' = '{item['param']}' is not one of {', '.join(CPGParams._fields)}")
+            raise JobError(f"{source}: missing key '{key}.param' (one of {', '.join(params_mod.NAMES)})")
+        if item["param"] not in params_mod.NAMES:
+            raise JobError(f"{source}: key '{key}.param' = '{item['param']}' is not one of {', '.join(params_mod.NAMES)}")
         if "bounds" not in item:
             raise JobError(f"{source}: missing key '{key}.bounds' ([low, high])")
         b = item["bounds"]
@@ -331,6 +342,9 @@ def make_space(job: Job, start: CPGConfig):
     for k, v in enumerate(job.vary):
         key = f"vary[{k}]"
         lo, hi = v.bounds
+        if v.param in drive_mod.FIELDS and start.params.drive is None:
+            raise JobError(f"{job.source}: key '{key}.param' = '{v.param}' is a drive-map coefficient, but the start "
+                           f"'{job.start}' has no drive maps (start from a cpgjax.params/2 file with a 'drive' object)")
         lim_lo, lim_hi = _LIMITS[v.param]
         if lo < lim_lo or hi > lim_hi:
             raise JobError(f"{job.source}: key '{key}.bounds' [{lo:g}, {hi:g}] leaves the valid range [{lim_lo:g}, {lim_hi:g}] of '{v.param}'")
@@ -355,7 +369,26 @@ def make_space(job: Job, start: CPGConfig):
         else:
             for idx, sign, label in entries:
                 variables.append(Variable(v.param, (idx,), (sign,), lo, hi, f"{v.param}[{label}]" if v.param not in _SCALAR else v.param))
+    if start.params.drive is not None:
+        _check_thresholds(job, start, variables)
     return _make(start.params, variables, constrain(job))
+
+
+def _check_thresholds(job: Job, start: CPGConfig, variables) -> None:
+    """Every point of the box must keep each oscillator's d_lo below its d_hi (else a
+    search could end on a best.json that no params file accepts)."""
+    import numpy as np
+
+    lowest = {f: np.asarray(getattr(start.params.drive, f), float).copy() for f in ("d_lo", "d_hi")}
+    highest = {f: a.copy() for f, a in lowest.items()}
+    for var in variables:
+        if var.field in lowest:
+            for (i,), s in zip(var.index, var.sign):
+                lowest[var.field][i], highest[var.field][i] = sorted((s * var.lo, s * var.hi))
+    top_lo, bottom_hi = highest["d_lo"], lowest["d_hi"]
+    for i in np.flatnonzero(top_lo > bottom_hi - drive_mod.MIN_SPAN):
+        raise JobError(f"{job.source}: key 'vary': the bounds let d_lo of '{start.joints[i]}' reach {top_lo[i]:g}, "
+                       f"not below the lowest d_hi {bottom_hi[i]:g}: the thresholds must stay ordered")
 
 
 # --------------------------------------------------------------------------- running
@@ -509,7 +542,7 @@ def run_job(
         population=job.population, iterations=n_iter, seed=job.seed, store=store, resume=resume,
         fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback,
     )
-    best_params = CPGParams(*(np.asarray(a, float) for a in jax.device_get(decode(space, result.best_z))))
+    best_params = jax.tree.map(lambda a: np.asarray(a, float), jax.device_get(decode(space, result.best_z)))
     best = start.replace(params=best_params, init=locked_init(start, best_params, objective.warmup))
     start_report = objective.report(start)
     best_report = objective.report(best)

@@ -55,7 +55,7 @@ def _mutate(data, path, value):
 @pytest.mark.parametrize(
     "path,value,message",
     [
-        (("format",), "cpgjax.params/2", "field 'format'"),
+        (("format",), "cpgjax.params/3", "field 'format'"),
         (("omega",), [1.0, 2.0], "field 'omega' must be 3, got 2"),
         (("w",), [[0.0] * 3] * 2, "field 'w' must be 3x3, got 2x3"),
         (("phi",), [[0, 0, 0], [0, 0, 0], [0, 0, None]], "field 'phi' has a non-finite value"),

@@ -23,7 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
-from cpgjax import __version__
+from cpgjax import __version__, drive
 from cpgjax.errors import ExportError
 from cpgjax.export import _c, fixed
 from cpgjax.params import CPGConfig, to_dict, validate
@@ -148,6 +148,9 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
         _c.check_identifier(name, "gait name")
     _c.check_unique(list(names), "gait name")
     out = [validate(c, f"gait '{name}'") for c, name in zip(configs, names)]
+    for cfg, name in zip(out, names):
+        if not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
+            raise ExportError(f"gait '{name}': drive maps are not exported yet")
     first = out[0]
     for joint in first.joints:
         _c.check_identifier(joint, "joint name")

@@ -23,6 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from cpgjax import drive as drive_mod
 from cpgjax import gaits, network
 from cpgjax.errors import InputError, JobError, short_repr
 from cpgjax.params import CPGConfig, CPGParams
@@ -57,7 +58,7 @@ class Objective(NamedTuple):
     def report(self, config: CPGConfig) -> dict:
         if self.evaluate is not None:
             return self.evaluate(config)
-        p = CPGParams(*(jnp.asarray(a, jnp.float32) for a in config.params))
+        p = jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), config.params)
         return {"value": float(jax.jit(self.fn)(p))}
 
 
@@ -183,7 +184,10 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     except InputError as err:
         raise JobError(f"{source}: key 'start': {err}") from None
     try:
-        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T), **kwargs)
+        # A start with drive maps is scored at its default drive (one level per job for now).
+        drive = None if start.default_drive is None else drive_mod.constant_command(start.default_drive)
+        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T),
+                                drive=drive, **kwargs)
     except InputError as err:
         raise JobError(f"{source}: key '{_blame(err)}': {err}") from None
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)

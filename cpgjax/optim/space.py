@@ -5,6 +5,10 @@ parameter arrays (a tie), possibly with a sign flip (mirror symmetry, e.g.
 ``phi[left, middle] = -phi[right, middle]``). Entries no variable touches keep
 the start gait's value.
 
+Variables may also set drive-map coefficients (``d_lo``, ``omega_hi``, ...: the
+fields of :class:`cpgjax.drive.DriveMap`, by their own names) when the start params
+have drive maps.
+
 Every method searches the same coordinates ``z`` (one per variable), and the
 space's ``mode`` says how bounds are kept:
 
@@ -29,7 +33,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from cpgjax.params import CPGParams
+from cpgjax.params import CPGParams, arrays, with_arrays
 
 # Keeps logit() finite for a start value that sits on a bound.
 _EDGE = 1e-4
@@ -39,7 +43,7 @@ class Variable(NamedTuple):
     """One searched scalar.
 
     Attributes:
-      field: a CPGParams field name.
+      field: a CPGParams field name, or a drive-map field name (cpgjax.params.NAMES).
       index: tuple of index tuples into that field's array (all set by this variable).
       sign: one +1/-1 per index.
       lo, hi: bounds of the variable (the value before the sign), in the field's units.
@@ -101,20 +105,21 @@ def coords(space: Space, v) -> np.ndarray:
 def decode(space: Space, z) -> CPGParams:
     """CPGParams for one point ``z`` of shape (dim,). Pure; vmap it for a population."""
     v = values(space, z)
-    fields = {f: jnp.asarray(getattr(space.base, f), v.dtype) for f in CPGParams._fields}
+    fields = {f: jnp.asarray(a, v.dtype) for f, a in arrays(space.base).items()}
     for k, var in enumerate(space.variables):
         arr = fields[var.field]
         for idx, s in zip(var.index, var.sign):
             arr = arr.at[idx].set(s * v[k])
         fields[var.field] = arr
-    return CPGParams(**fields)
+    return with_arrays(space.base, **fields)
 
 
 def encode(space: Space, params: CPGParams) -> np.ndarray:
     """z for a parameter set: each variable reads its first entry (clipped into bounds)."""
     v = []
+    by_name = arrays(params)
     for var in space.variables:
-        arr = np.asarray(getattr(params, var.field), float)
+        arr = np.asarray(by_name[var.field], float)
         v.append(var.sign[0] * arr[var.index[0]])
     return coords(space, np.array(v))
 
@@ -135,5 +140,5 @@ def project(space: Space, z):
 def make_space(base: CPGParams, variables: Sequence[Variable], mode: str = "reparam") -> Space:
     if mode not in MODES:
         raise ValueError(f"unknown bounds mode '{mode}' (choose from {', '.join(MODES)})")
-    base = CPGParams(*(np.asarray(a, float) for a in base))
+    base = jax.tree.map(lambda a: np.asarray(a, float), base)
     return Space(tuple(variables), base, mode)
