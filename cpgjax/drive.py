@@ -204,9 +204,10 @@ def parse(text: str, what: str = "--drive") -> Command:
         raise InputError(form)
     if "=" not in text:
         try:
-            return command([0.0], [float(text)], what)
+            level = float(text)
         except ValueError:
             raise InputError(form) from None
+        return command([0.0], [level], what)
     times, values = [], []
     for piece in text.split(","):
         t, sep, d = piece.partition("=")

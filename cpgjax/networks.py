@@ -3,7 +3,8 @@
 ``salamander``: Ijspeert et al. 2007 (Salamandra robotica), 2 x 8 body oscillators
 and 4 limb oscillators driven by one drive signal ``d``; the parameters follow
 reimplementations of its Table S1. It is the size the fixed-point firmware export
-is checked at.
+is checked at. ``salamander_drive`` is the same network with the drive maps as
+parameters (:mod:`cpgjax.drive`): one params file for every drive.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import math
 
 import numpy as np
 
+from cpgjax import drive as drive_mod
 from cpgjax.errors import InputError
 from cpgjax.params import CPGConfig, CPGParams, CPGState, validate
 
@@ -33,15 +35,20 @@ GAIN = 20.0  # a_r = a_x, rad/s
 BODY_LAG = 2 * math.pi / BODY  # rad between neighbours: one wavelength over the body
 
 
+# Ijspeert's thresholds: body oscillators active for 1 <= d <= 5, limbs for 1 <= d <= 3.
+BODY_RANGE = (1.0, 5.0)
+LIMB_RANGE = (1.0, 3.0)
+
+
 def _body(d: float) -> tuple[float, float]:
     """(frequency Hz, amplitude rad) of the body oscillators; zero outside 1 <= d <= 5."""
-    if 1.0 <= d <= 5.0:
+    if BODY_RANGE[0] <= d <= BODY_RANGE[1]:
         return 0.2 * d + 0.3, 0.065 * d + 0.196
     return 0.0, 0.0
 
 
 def _limb(d: float) -> tuple[float, float]:
-    if 1.0 <= d <= 3.0:
+    if LIMB_RANGE[0] <= d <= LIMB_RANGE[1]:
         return 0.2 * d, 0.131 * d + 0.131
     return 0.0, 0.0
 
@@ -79,3 +86,18 @@ def salamander(drive: float = 2.0, T: float = 0.01) -> CPGConfig:
     init = CPGState(phi=init_phi, r=z, dr=z, x=z, dx=z)
     name = f"salamander_d{str(drive).replace('.', '_')}"
     return validate(CPGConfig(SALAMANDER_JOINTS, params, init, T, name=name), f"salamander(drive={drive})")
+
+
+def salamander_drive(default: float = 2.0, T: float = 0.01) -> CPGConfig:
+    """The salamander with Ijspeert's drive maps: linear between the thresholds, off
+    outside (sharp); at every drive d its omega and R are those of ``salamander(d)``."""
+    lo = salamander(BODY_RANGE[0], T)  # omega and R at d_lo = 1 for every oscillator
+    n_body = 2 * BODY
+    ranges = np.array([BODY_RANGE] * n_body + [LIMB_RANGE] * 4)
+    nu_hi = np.array([_body(BODY_RANGE[1])[0]] * n_body + [_limb(LIMB_RANGE[1])[0]] * 4)
+    r_hi = np.array([_body(BODY_RANGE[1])[1]] * n_body + [_limb(LIMB_RANGE[1])[1]] * 4)
+    n = len(SALAMANDER_JOINTS)
+    maps = drive_mod.DriveMap(d_lo=ranges[:, 0], d_hi=ranges[:, 1], omega_hi=2 * math.pi * nu_hi, R_hi=r_hi,
+                              X_hi=np.zeros(n), off_lo=np.ones(n), off_hi=np.ones(n), width=np.float64(0.0))
+    config = lo.replace(params=lo.params._replace(drive=maps), default_drive=float(default), name="salamander_drive")
+    return validate(config, "salamander_drive")

@@ -9,7 +9,7 @@ def add_parser(sub):
     p = sub.add_parser("plot", help="draw a saved run (from simulate/evaluate --save)")
     p.add_argument("run", metavar="RUN.npz", help="a run file written with --save")
     p.add_argument("--out", required=True, metavar="FILE.png", help="where to write the figure")
-    p.add_argument("--drive", metavar="D|T=D,..", help="draw this drive command (a number or T=D pairs, s from the run's start) "
+    p.add_argument("--drive", metavar="D|T=D,..", help="draw this drive command (a number or T=D pairs, s on the run's clock) "
                    "in a drive panel, instead of the drive the run recorded")
     return p
 
@@ -24,8 +24,7 @@ def run(args) -> int:
     drive = parse_drive(args)
     run = runs.load(args.run)
     if drive is not None:
-        # The command's breakpoints count from the run's start, its first sample one step in.
-        t0 = run.t[0] - (run.t[1] - run.t[0] if len(run.t) > 1 else 0.0)
-        run = dataclasses.replace(run, drive=drive.at(run.t - t0))
+        # On the run's own clock, as simulate and evaluate took the command.
+        run = dataclasses.replace(run, drive=drive.at(run.t))
     plots.plot_run(args.out, run)
     return 0
