@@ -116,12 +116,12 @@ class Robot:
         joints, mine = tuple(config.joints), self.oscillators
         if joints[: len(mine)] == mine:
             return
-        extra = [j for j in joints if j not in mine]
+        early = [j for j in joints[: len(mine)] if j not in mine]  # hidden ones placed among the robot's
         missing = [j for j in mine if j not in joints]
         if missing:
             why = f"it lacks {', '.join(repr(j) for j in missing)}"
-        elif extra:
-            why = f"hidden oscillators ({', '.join(repr(j) for j in extra)}) must come after the robot's"
+        elif early:
+            why = f"hidden oscillators ({', '.join(repr(j) for j in early)}) must come after the robot's"
         else:
             why = "they are in another order"
         raise InputError(

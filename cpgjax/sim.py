@@ -722,14 +722,17 @@ def foot_names(plant: Plant) -> tuple[str, ...]:
 def to_run(plant: Plant, config: CPGConfig, outputs: SimOut, start: int = 0, drive: drive_mod.Command | None = None):
     """One start of an evaluation as a :class:`cpgjax.runs.Run` (for ``cpgjax plot``);
     time counts from the end of the warm-up. With drive maps the run records the
-    drive each step ran at (``drive``, else the config's default)."""
+    drive command at each sample's time (``drive``, else the config's default)."""
     from cpgjax import runs
 
     pick = jax.tree.map(lambda a: np.asarray(a[start]), outputs)
     n = len(pick.theta)
-    levels = network.drive_steps(config.params, n, plant.T, drive, config.default_drive)
+    t = np.arange(1, n + 1) * plant.T
+    levels = None
+    if config.params.drive is not None:
+        levels = (drive or drive_mod.constant_command(config.default_drive)).at(t)
     return runs.Run(
-        joints=tuple(config.joints), t=np.arange(1, n + 1) * plant.T, theta=pick.theta, phase=pick.phase,
+        joints=tuple(config.joints), t=t, theta=pick.theta, phase=pick.phase,
         feet=foot_names(plant), contact=pick.contact, torso_xy=pick.pos[1:, :2], name=config.name or "",
         drive=levels,
     )
