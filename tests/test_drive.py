@@ -371,3 +371,45 @@ def test_cli_bad_drive_is_one_line_exit_2(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and message in err, err
+
+
+def test_a_job_tunes_drive_maps_and_writes_a_params_2_best(tmp_path):
+    """End to end on the CPG alone: the quadratic objective at the start's default drive
+    (d = 1 = d_hi, so omega = omega_hi there) pulls omega_hi to the target's 9 rad/s; the
+    best is a cpgjax.params/2 file whose maps carry it."""
+    start = drive.with_constant_maps(gaits.hexapod_gait("forward"), 1.0)
+    params.save(start, tmp_path / "start.json")
+    text = """
+robot = "cpg"
+objective = "quadratic"
+start = "start.json"
+horizon = 0.1
+method = "gradient"
+population = 2
+[options]
+target_omega = 9.0
+[budget]
+iterations = 40
+[gradient]
+learning_rate = 0.05
+[[vary]]
+param = "omega_hi"
+tied = true
+bounds = [2.0, 15.0]
+"""
+    job = jobs.loads(text, str(tmp_path / "job.toml"), str(tmp_path))
+    outcome = jobs.run_job(job, tmp_path / "run", plots=False)
+    best = params.load(tmp_path / "run" / "best.json")
+    assert json.loads((tmp_path / "run" / "best.json").read_text())["format"] == "cpgjax.params/2"
+    np.testing.assert_allclose(best.params.drive.omega_hi, 9.0, atol=0.05)
+    np.testing.assert_allclose(best.params.omega, start.params.omega, rtol=1e-6)  # the low end was not varied
+    assert best.default_drive == 1.0 and outcome.best_value > outcome.start_value
+
+
+def test_the_throttle_example_file(x64):
+    from conftest import ROOT
+
+    cfg = params.load(ROOT / "optimize" / "forward-throttle.json")
+    seed = gaits.hexapod_params("forward").R
+    for d, scale in ((-1.0, 0.0), (0.0, 0.0), (0.25, 0.25), (1.0, 1.0), (3.0, 1.0)):
+        np.testing.assert_allclose(drive.at(cfg.params, d).R, scale * seed, atol=1e-12)

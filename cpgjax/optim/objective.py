@@ -26,7 +26,7 @@ import numpy as np
 from cpgjax import drive as drive_mod
 from cpgjax import gaits, network
 from cpgjax.errors import InputError, JobError, short_repr
-from cpgjax.params import CPGConfig, CPGParams
+from cpgjax.params import PARAM_FIELDS, CPGConfig, CPGParams
 
 
 class Objective(NamedTuple):
@@ -91,6 +91,7 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         ref = network.rollout(target.params, init, start.T, n_steps).theta
 
         def fn(p: CPGParams):
+            p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
             theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta
             return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
 
@@ -99,7 +100,9 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         ref_p = target.params
 
         def fn(p: CPGParams):
-            return -sum(jnp.sum((jnp.asarray(a) - jnp.asarray(b, jnp.result_type(a))) ** 2) for a, b in zip(p, ref_p))
+            p = drive_mod.at(p, start.default_drive)
+            return -sum(jnp.sum((jnp.asarray(getattr(p, f)) - jnp.asarray(getattr(ref_p, f), jnp.result_type(getattr(p, f)))) ** 2)
+                        for f in PARAM_FIELDS)
 
         return Objective(fn, 1, f"squared distance to the '{gait}' gait's parameters at {omega:g} rad/s")
     raise JobError(f"{source}: key 'objective' = '{objective}' is not one of robot 'cpg''s ({', '.join(CPG_OBJECTIVES)})")
