@@ -53,10 +53,10 @@ def test_salamander_maps_are_ijspeerts_table(x64):
 def test_smooth_maps_tend_to_the_sharp_ones():
     base = one_oscillator(omega=2.0, omega_hi=6.0, off_hi=1.0).params
     d = jnp.linspace(0.0, 4.0, 401)
-    sharp = jax.vmap(lambda x: drive.evaluate(base, x)[0][0])(d)
+    omega = jax.jit(jax.vmap(lambda p, x: drive.evaluate(p, x)[0][0], in_axes=(None, 0)))  # width is a leaf: one compile
+    sharp = omega(base, d)
     for width in (0.1, 0.01, 0.001):
-        p = base._replace(drive=base.drive._replace(width=np.float64(width)))
-        smooth = jax.vmap(lambda x, p=p: drive.evaluate(p, x)[0][0])(d)
+        smooth = omega(base._replace(drive=base.drive._replace(width=np.float64(width))), d)
         far = jnp.abs(d - 3.0) > 20 * width  # away from the switch-off edge at d_hi = 3
         # the ramp's corners are rounded by at most width * log 2 / span (times the rise)
         assert float(jnp.max(jnp.abs(smooth - sharp)[far])) < 4.0 * width * np.log(2) / 2 + 1e-5, width
