@@ -94,44 +94,42 @@ def test_above_d_hi_the_oscillator_stops_and_its_amplitude_decays_critically_dam
     assert np.all(np.diff(traj.state.phi[:k0, 0]) > 0)  # ran at omega = 3 before
 
 
-def _final_r(cfg: CPGConfig, n_steps: int):
-    """r after n_steps at the config's default drive, as a function of d_lo."""
-    init = jax.tree.map(jnp.asarray, cfg.init)
+def _final_r(p: CPGParams, init: CPGState, d_lo, d, n_steps: int = 300):
+    """r after n_steps at drive d, as a function of the (single) oscillator's d_lo."""
     sched = network.Schedule(index=jnp.zeros(n_steps, jnp.int32), kick=jax.tree.map(lambda a: jnp.zeros((n_steps, 1)), init),
-                             drive=jnp.full(n_steps, cfg.default_drive))
+                             drive=jnp.full(n_steps, d))
+    p = jax.tree.map(lambda a: jnp.asarray(a)[None], p)
+    p = p._replace(drive=p.drive._replace(d_lo=jnp.reshape(d_lo, (1, 1))))
+    return network.rollout(p, init, 0.01, n_steps, schedule=sched).state.r[-1, 0]
 
-    def f(d_lo):
-        p = jax.tree.map(lambda a: jnp.asarray(a)[None], cfg.params)
-        p = p._replace(drive=p.drive._replace(d_lo=jnp.reshape(d_lo, (1, 1))))
-        return network.rollout(p, init, cfg.T, n_steps, schedule=sched).state.r[-1, 0]
 
-    return jax.jit(f), jax.jit(jax.grad(f))
+final_r = jax.jit(_final_r)  # one compile each for value and gradient, shared by both widths
+final_r_grad = jax.jit(jax.grad(_final_r, argnums=2))
 
 
 def test_smooth_gradient_wrt_d_lo_is_nonzero_near_the_threshold_and_matches_fd(x64):
     """Drive 0.1 below d_lo = 1 with the oscillator off below: the sharp map's gradient with
     respect to d_lo is exactly 0 (the gate is a step); the smooth map's is not, and it is
     the derivative (central finite differences agree)."""
-    base = one_oscillator(R=0.5, off_lo=1.0, width=0.2)
-    cfg = base.replace(default_drive=0.9)
-    f, g = _final_r(cfg, 300)
-    value, grad = float(f(1.0)), float(g(1.0))
+    cfg = one_oscillator(R=0.5, off_lo=1.0, width=0.2)
+    p, init = jax.tree.map(jnp.asarray, cfg.params), jax.tree.map(jnp.asarray, cfg.init)
+    value, grad = float(final_r(p, init, 1.0, 0.9)), float(final_r_grad(p, init, 1.0, 0.9))
     h = 1e-5
-    fd = (float(f(1.0 + h)) - float(f(1.0 - h))) / (2 * h)
+    fd = (float(final_r(p, init, 1.0 + h, 0.9)) - float(final_r(p, init, 1.0 - h, 0.9))) / (2 * h)
     assert 0.05 < value < 0.5  # partly on: the sigmoid edge at d_lo - 0.1
     assert grad < -0.1  # raising d_lo switches more of it off
     assert grad == pytest.approx(fd, rel=1e-6)
-    sharp = cfg.replace(params=cfg.params._replace(drive=cfg.params.drive._replace(width=np.float64(0.0))))
-    f0, g0 = _final_r(sharp, 300)
-    assert float(f0(1.0)) == 0.0 and float(g0(1.0)) == 0.0
+    sharp = p._replace(drive=p.drive._replace(width=jnp.asarray(0.0)))
+    assert float(final_r(sharp, init, 1.0, 0.9)) == 0.0 and float(final_r_grad(sharp, init, 1.0, 0.9)) == 0.0
 
 
 def test_maps_vmap_over_drive_levels():
     p = jax.tree.map(jnp.asarray, networks.salamander_drive().params)
     levels = jnp.array([0.5, 2.0, 4.0])
-    omega = jax.vmap(lambda d: drive.at(p, d).omega)(levels)
+    omega = jax.jit(jax.vmap(lambda d: drive.at(p, d).omega))(levels)
+    one = jax.jit(lambda d: drive.at(p, d).omega)
     for k, d in enumerate(levels):
-        np.testing.assert_array_equal(omega[k], drive.at(p, d).omega)
+        np.testing.assert_array_equal(omega[k], one(d))
 
 
 def test_constant_maps_are_bit_identical_to_no_maps():
