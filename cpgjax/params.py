@@ -125,7 +125,8 @@ class CPGConfig:
     """A whole network as a params file describes it.
 
     Attributes:
-      joints: oscillator names, one per joint, in network order.
+      joints: oscillator names in network order (a robot's actuated ones first, then
+        any hidden ones: see :meth:`cpgjax.robots.Robot.check_config`).
       params: the :class:`CPGParams`.
       init: the :class:`CPGState` at t = 0.
       T: integration step, s.

@@ -75,7 +75,8 @@ class Robot:
     Attributes:
       name: registry key.
       mjcf: file name under ``mjcf/``.
-      joints: one :class:`JointMap` per oscillator, in network order.
+      joints: one :class:`JointMap` per actuated oscillator, in network order; a
+        network may have more oscillators after these (hidden: they only couple).
       torso: the body whose pose the objectives measure.
       gaits: names of the built-in gaits.
       gait_fn: name -> CPGConfig for those gaits.
