@@ -99,7 +99,8 @@ def plot_run(path: str | Path, run) -> None:
     ax.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi], ["−π", "−π/2", "0", "π/2", "π"])
     ax.set_ylabel("phase difference (rad)")
     ax.set_xlabel("time (s)")
-    ax.legend(loc="upper right", ncol=max(1, len(run.joints) - 1))
+    if len(run.joints) > 1:  # a lone oscillator has no phase differences to label
+        ax.legend(loc="upper right", ncol=len(run.joints) - 1)
     if "drive" in axes:
         ax = axes["drive"]
         ax.plot(run.t, drive, color="k")
