@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 
 from cpgjax.cli.common import (
     add_drive,
@@ -15,6 +14,8 @@ from cpgjax.cli.common import (
     positive_float,
 )
 from cpgjax.errors import InputError
+
+EXAMPLE = "cpgjax simulate --gait forward --seconds 30 --csv f.csv --plot f.png"
 
 
 def _switch(text: str):
@@ -91,5 +92,5 @@ def run(args) -> int:
         out = {"seconds": float(traj.t[-1]), "final_theta_rad": final}
         if traj.drive is not None:
             out["final_drive"] = float(traj.drive[-1])
-        sys.stdout.write(json.dumps(out) + "\n")
+        args.stdout.write(json.dumps(out) + "\n")
     return 0
