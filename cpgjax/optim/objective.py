@@ -22,9 +22,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from cpgjax import drive as drive_mod
 from cpgjax import gaits, network
 from cpgjax.errors import InputError, JobError, short_repr
-from cpgjax.params import MAX_OMEGA, CPGConfig, CPGParams
+from cpgjax.params import MAX_OMEGA, PARAM_FIELDS, CPGConfig, CPGParams
 
 
 class Objective(NamedTuple):
@@ -56,7 +57,7 @@ class Objective(NamedTuple):
     def report(self, config: CPGConfig) -> dict:
         if self.evaluate is not None:
             return self.evaluate(config)
-        p = CPGParams(*(jnp.asarray(a, jnp.float32) for a in config.params))
+        p = jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), config.params)
         return {"value": float(jax.jit(self.fn)(p))}
 
 
@@ -89,6 +90,7 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         ref = network.rollout(target.params, init, start.T, n_steps).theta
 
         def fn(p: CPGParams):
+            p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
             theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta
             return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
 
@@ -97,7 +99,9 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         ref_p = target.params
 
         def fn(p: CPGParams):
-            return -sum(jnp.sum((jnp.asarray(a) - jnp.asarray(b, jnp.result_type(a))) ** 2) for a, b in zip(p, ref_p))
+            p = drive_mod.at(p, start.default_drive)
+            return -sum(jnp.sum((jnp.asarray(getattr(p, f)) - jnp.asarray(getattr(ref_p, f), jnp.result_type(getattr(p, f)))) ** 2)
+                        for f in PARAM_FIELDS)
 
         return Objective(fn, 1, f"squared distance to the '{gait}' gait's parameters at {omega:g} rad/s")
     raise JobError(f"{source}: key 'objective' = '{objective}' is not one of robot 'cpg''s ({', '.join(CPG_OBJECTIVES)})")
@@ -182,7 +186,10 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     except InputError as err:
         raise JobError(f"{source}: key 'start': {err}") from None
     try:
-        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T), **kwargs)
+        # A start with drive maps is scored at its default drive (one level per job for now).
+        drive = None if start.default_drive is None else drive_mod.constant_command(start.default_drive)
+        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T),
+                                drive=drive, **kwargs)
     except InputError as err:
         raise JobError(f"{source}: key '{_blame(err)}': {err}") from None
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
