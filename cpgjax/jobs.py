@@ -23,7 +23,9 @@ from cpgjax.errors import InputError, JobError
 from cpgjax.errors import short_repr as _short
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
-METHODS = ("gradient", "cmaes", "random")
+# Methods that run as they are named; "auto" picks one of them (cpgjax.optim.auto).
+METHODS = ("gradient", "cmaes", "random", "hybrid", "sep_cmaes")
+CHOICES = (*METHODS, "auto")
 _VECTOR = ("omega", "R", "X")
 _MATRIX = ("w", "phi")
 _SCALAR = ("a_r", "a_x")
@@ -56,6 +58,9 @@ _TOP = {
     "gradient": dict,
     "cmaes": dict,
     "random": dict,
+    "hybrid": dict,
+    "sep_cmaes": dict,
+    "early_stop": dict,
     "vary": list,
 }
 _REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
@@ -72,10 +77,14 @@ _GRADIENT = {
     "population": int,
 }
 _CMAES = {"sigma": float, "constrain": str, "population": int}
+# The hybrid's gradient phase takes [gradient]'s optimiser, schedule shape and clip; its
+# own table sets what differs (it always searches the unit box, see cpgjax.optim.hybrid).
+_HYBRID = {"population": int, "sigma": float, "switch_fraction": float, "learning_rate": float}
+_EARLY_STOP = {"patience": int, "tolerance": float}
 # How each method keeps bounds by default (measured on the hexapod, docs/optimize.md):
 # projected gradient steps reach optima on a bound the sigmoid only nears; CMA-ES
 # stalls on the clipped faces of the box and does well through the sigmoid.
-CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam"}
+CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam", "sep_cmaes": "reparam"}
 _RANDOM: dict[str, type] = {"population": int}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
 
@@ -195,9 +204,12 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     _check_table(grad, _GRADIENT, source, "gradient.")
     _check_table(raw.get("cmaes", {}), _CMAES, source, "cmaes.")
     _check_table(raw.get("random", {}), _RANDOM, source, "random.")
+    _check_table(raw.get("sep_cmaes", {}), _CMAES, source, "sep_cmaes.")
+    _check_hybrid(raw.get("hybrid", {}), source)
+    early_stop(raw, source)
     method = raw.get("method", "gradient")
-    if method not in METHODS:
-        raise JobError(f"{source}: key 'method' = '{method}' is not one of {', '.join(METHODS)}")
+    if method not in CHOICES:
+        raise JobError(f"{source}: key 'method' = '{method}' is not one of {', '.join(CHOICES)}")
     name = raw.get("name", Path(source).stem)
     job = Job(
         source=source,
@@ -234,8 +246,9 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         raise JobError(f"{source}: key 'gradient.optimizer' = '{grad['optimizer']}' is not one of {', '.join(OPTIMIZERS)}")
     if grad.get("schedule", "cosine") not in SCHEDULES:
         raise JobError(f"{source}: key 'gradient.schedule' = '{grad['schedule']}' is not one of {', '.join(SCHEDULES)}")
-    if "sigma" in job.cmaes:
-        _positive(job.cmaes["sigma"], "cmaes.sigma", source)
+    for table in ("cmaes", "sep_cmaes"):
+        if "sigma" in raw.get(table, {}):
+            _positive(raw[table]["sigma"], f"{table}.sigma", source)
     for table in METHODS:
         if "population" in raw.get(table, {}):
             _positive(raw[table]["population"], f"{table}.population", source)
@@ -243,6 +256,33 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         if key in grad:
             _positive(grad[key], f"gradient.{key}", source)
     return job
+
+
+def _check_hybrid(table: dict, source: str) -> None:
+    _check_table(table, _HYBRID, source, "hybrid.")
+    for key in ("sigma", "learning_rate"):
+        if key in table:
+            _positive(table[key], f"hybrid.{key}", source)
+    frac = table.get("switch_fraction", 0.5)
+    if not 0 < frac < 1:
+        raise JobError(f"{source}: key 'hybrid.switch_fraction' must be between 0 and 1 (the share of the budget CMA-ES gets), got {frac}")
+
+
+def early_stop(raw: dict, source: str = "job"):
+    """The job's ``[early_stop]`` rule (cpgjax.optim.stopping.EarlyStop), None if it has none."""
+    from cpgjax.optim.stopping import EarlyStop
+
+    table = raw.get("early_stop")
+    if table is None:
+        return None
+    _check_table(table, _EARLY_STOP, source, "early_stop.")
+    if "patience" not in table:
+        raise JobError(f"{source}: missing key 'early_stop.patience' (iterations without improvement before the run stops)")
+    patience = _positive(table["patience"], "early_stop.patience", source)
+    tolerance = float(table.get("tolerance", 0.0))
+    if tolerance < 0:
+        raise JobError(f"{source}: key 'early_stop.tolerance' must be >= 0 (in the objective's units), got {tolerance:g}")
+    return EarlyStop(patience, tolerance)
 
 
 def override(job: Job, *, population: int | None = None, sim_steps: int | None = None,
@@ -311,13 +351,17 @@ def for_method(job: Job, method: str | None = None) -> Job:
     """The job as ``method`` (default the job's own) runs it: that method's table may set
     its own ``population`` (each method tuned separately, docs/optimize.md)."""
     method = job.method if method is None else method
-    table = {"gradient": job.gradient, "cmaes": job.cmaes, "random": job.raw.get("random", {})}[method]
+    table = job.raw.get(method, {}) if method in METHODS else {}
     return dataclasses.replace(job, method=method, population=table.get("population", job.population))
 
 
 def constrain(job: Job) -> str:
     """How the job's method keeps bounds: its table's ``constrain``, else the default."""
-    table = {"gradient": job.gradient, "cmaes": job.cmaes}.get(job.method, {})
+    if job.method == "hybrid":
+        return "project"  # the hybrid searches the unit box (cpgjax.optim.hybrid)
+    if job.method == "auto":  # not a method yet: the space's size is all auto asks of it
+        return "reparam"
+    table = job.raw.get(job.method, {})
     return table.get("constrain", CONSTRAIN_DEFAULT[job.method])
 
 
@@ -420,16 +464,39 @@ def budget_iterations(job: Job, steps_per_eval: int) -> int:
     return max(1, job.budget_sim_steps // (job.population * steps_per_eval))
 
 
+def _gradient_config(job: Job, iterations: int, **changes):
+    from cpgjax.optim import gradient
+
+    g = {k: v for k, v in job.gradient.items() if k not in ("constrain", "population")}
+    options = tuple(sorted(g.pop("options", {}).items()))
+    return gradient.GradientConfig(**(g | changes), options=options, schedule_steps=iterations)
+
+
+def hybrid_switch(job: Job, iterations: int) -> int:
+    """The iteration at which the hybrid turns from CMA-ES to the gradient."""
+    frac = job.raw.get("hybrid", {}).get("switch_fraction", 0.5)
+    return min(max(1, round(frac * iterations)), max(iterations - 1, 1))
+
+
 def make_method(job: Job, space, iterations: int):
-    from cpgjax.optim import cmaes, gradient, random_search
+    from cpgjax.optim import cmaes, gradient, hybrid, random_search
 
     if job.method == "gradient":
-        g = {k: v for k, v in job.gradient.items() if k not in ("constrain", "population")}
-        options = tuple(sorted(g.pop("options", {}).items()))
         try:
-            return gradient.make(gradient.GradientConfig(**g, options=options, schedule_steps=iterations), space)
+            return gradient.make(_gradient_config(job, iterations), space)
         except JobError as err:
             raise JobError(f"{job.source}: key 'gradient': {err}") from None
+    if job.method == "hybrid":
+        table = job.raw.get("hybrid", {})
+        switch = hybrid_switch(job, iterations)
+        g = _gradient_config(job, max(iterations - switch, 1), learning_rate=table.get("learning_rate", 0.05))
+        try:
+            return hybrid.make(hybrid.HybridConfig(switch, table.get("sigma", 1.0), g), space, job.population)
+        except JobError as err:
+            raise JobError(f"{job.source}: key 'hybrid': {err}") from None
+    if job.method == "sep_cmaes":
+        sigma = job.raw.get("sep_cmaes", {}).get("sigma", 1.0 if space.mode == "reparam" else 0.15)
+        return cmaes.make(cmaes.CMAESConfig(sigma=sigma), space, job.population, name="sep_cmaes")
     if job.method == "cmaes":
         # sigma 1 is about a quarter of each range through the sigmoid; in the unit box, 0.3
         # let CMA-ES sample outside the box so often that it stalled on the flat clipped
@@ -437,6 +504,17 @@ def make_method(job: Job, space, iterations: int):
         sigma = job.cmaes.get("sigma", 1.0 if space.mode == "reparam" else 0.15)
         return cmaes.make(cmaes.CMAESConfig(sigma=sigma), space, job.population)
     return random_search.make(space)
+
+
+def resolve_auto(job: Job, space, objective):
+    """``method = "auto"``: the job as the method the rule picks (cpgjax.optim.auto), and
+    the choice with its reason; a job that names its method comes back as it is."""
+    if job.method != "auto":
+        return job, None
+    from cpgjax.optim import auto
+
+    choice = auto.choose(space.dim, job.population, objective.differentiable)
+    return for_method(job, choice.method), choice
 
 
 def prepare_output(out: Path, resume: bool, force: bool) -> None:
@@ -488,11 +566,14 @@ def run_job(
     from cpgjax.plots import plot_cpg
 
     if method is not None:
-        if method not in METHODS:
-            raise JobError(f"method '{method}' is not one of {', '.join(METHODS)}")
+        if method not in CHOICES:
+            raise JobError(f"method '{method}' is not one of {', '.join(CHOICES)}")
     job = for_method(job, method)
     out = Path(job.output if out is None else out)
     start, space, objective = build(job)
+    job, choice = resolve_auto(job, space, objective)
+    if choice is not None:
+        space = make_space(job, start)  # the chosen method's way of keeping bounds
     planned = budget_iterations(job, objective.steps_per_eval)
     n_iter = planned if iterations is None else iterations
     mesh = harness.device_mesh() if mesh is None else mesh
@@ -508,6 +589,7 @@ def run_job(
         m, space, objective, start_z,
         population=job.population, iterations=n_iter, seed=job.seed, store=store, resume=resume,
         fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback,
+        early_stop=early_stop(job.raw, job.source),
     )
     best_params = CPGParams(*(np.asarray(a, float) for a in jax.device_get(decode(space, result.best_z))))
     best = start.replace(params=best_params, init=locked_init(start, best_params, objective.warmup))
@@ -521,10 +603,12 @@ def run_job(
         "objective": job.objective,
         "description": objective.description,
         "method": job.method,
+        **({"auto": choice._asdict()} if choice is not None else {}),
         "population": job.population,
         "seed": job.seed,
         "iterations": result.iterations,
         "budget_iterations": planned,
+        "stopped_early": result.stopped,
         "sim_steps": result.sim_steps,
         "steps_per_eval": objective.steps_per_eval,
         "step_convention": "forward simulator steps; a gradient evaluation is counted at its forward steps (backward cost reported by benchmarks)",

@@ -25,7 +25,8 @@ def add_parser(sub):
     p.add_argument("job", metavar="JOB.toml", help="the job file")
     p.add_argument("--out", metavar="DIR", help="output folder (default: the job's 'output')")
     p.add_argument("--iterations", type=_positive_int, metavar="N", help="run N iterations instead of what the budget buys")
-    p.add_argument("--method", choices=("gradient", "cmaes", "random"), help="override the job's method (same budget)")
+    p.add_argument("--method", choices=("gradient", "cmaes", "random", "hybrid", "sep_cmaes", "auto"),
+                   help="override the job's method (same budget)")
     p.add_argument("--population", type=_positive_int, metavar="N",
                    help="override the members searched in parallel, every method's (e.g. hundreds on a GPU)")
     p.add_argument("--sim-steps", type=_positive_int, metavar="N", help="override the budget: N simulator steps")
@@ -76,5 +77,8 @@ def run(args) -> int:
             bar.close()
     s = outcome.summary
     ratio = f" ({s['best_over_start']:.3g} x the start gait's {s['start_value']:.4g})" if s.get("best_over_start") is not None else ""
-    print(f"{job.name}: best {s['objective']} = {outcome.best_value:.6g}{ratio} after {outcome.iterations} iterations, {outcome.sim_steps:,} simulator steps -> {outcome.out / 'best.json'}")
+    chosen = f" (auto chose {s['method']}: {s['auto']['reason']})" if "auto" in s else ""
+    stopped = f" ({s['stopped_early']})" if s.get("stopped_early") else ""
+    print(f"{job.name}: best {s['objective']} = {outcome.best_value:.6g}{ratio} after {outcome.iterations} iterations, "
+          f"{outcome.sim_steps:,} simulator steps{stopped}{chosen} -> {outcome.out / 'best.json'}")
     return 0

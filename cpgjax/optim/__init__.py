@@ -1,8 +1,9 @@
-"""The search harness: one module per method (gradient, cmaes, random_search), the search
-space (bounds by reparametrisation, tied entries), objectives by robot, and the loop with
-checkpoints (harness)."""
+"""The search harness: one module per method (gradient, cmaes and sep_cmaes, hybrid,
+random_search), the rule behind ``method = "auto"`` (auto), the search space (bounds by
+reparametrisation, tied entries), objectives by robot, early stopping (stopping), and the
+loop with checkpoints (harness)."""
 
-from cpgjax.optim import cmaes, gradient, harness, objective, random_search, space
+from cpgjax.optim import auto, cmaes, gradient, harness, hybrid, objective, random_search, space, stopping
 from cpgjax.optim.harness import Progress, Result, RunStore, search
 from cpgjax.optim.methods import Evaluated, Evaluator, Method
 from cpgjax.optim.objective import Objective
@@ -18,11 +19,14 @@ __all__ = [
     "RunStore",
     "Space",
     "Variable",
+    "auto",
     "cmaes",
     "gradient",
     "harness",
+    "hybrid",
     "objective",
     "random_search",
     "search",
     "space",
+    "stopping",
 ]

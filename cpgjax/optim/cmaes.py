@@ -1,4 +1,7 @@
-"""CMA-ES baseline: evosax's ``CMA_ES`` (the library's, not ours) on the same space.
+"""CMA-ES baseline: evosax's ``CMA_ES`` (the library's, not ours) on the same space, and
+evosax's separable CMA-ES (``Sep_CMA_ES``, Ros & Hansen 2008: a diagonal covariance,
+O(dim) per sample instead of O(dim^2), learning rates that scale to hundreds of
+variables) as ``sep_cmaes``, for high-dimensional networks.
 
 It searches the same coordinates as the gradient method: with ``reparam`` every
 sample is inside the bounds; with ``project`` a sample outside is scored (and
@@ -12,7 +15,7 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
-from evosax.algorithms import CMA_ES
+from evosax.algorithms import CMA_ES, Sep_CMA_ES
 
 from cpgjax.optim.methods import Evaluated, Evaluator, Method
 from cpgjax.optim.space import Space
@@ -32,8 +35,12 @@ class CMAESState(NamedTuple):
     es: Any  # evosax's CMA-ES state (a pytree)
 
 
-def make(cfg: CMAESConfig, space: Space, population: int) -> Method:
-    es = CMA_ES(population_size=population, solution=jnp.zeros(space.dim))
+# Method name -> evosax class.
+ALGORITHMS = {"cmaes": CMA_ES, "sep_cmaes": Sep_CMA_ES}
+
+
+def make(cfg: CMAESConfig, space: Space, population: int, name: str = "cmaes") -> Method:
+    es = ALGORITHMS[name](population_size=population, solution=jnp.zeros(space.dim))
     es_params = es.default_params.replace(std_init=jnp.asarray(cfg.sigma))
 
     def init(key, z0) -> CMAESState:
@@ -48,4 +55,4 @@ def make(cfg: CMAESConfig, space: Space, population: int) -> Method:
         es_state, _ = es.tell(k_tell, z, jnp.where(ok, -f, _WORST), es_state, es_params)
         return CMAESState(es_state), Evaluated(z=z, f=jnp.where(ok, f, -jnp.inf), n_bad=jnp.sum(~ok).astype(jnp.int32))
 
-    return Method("cmaes", init, step, member_state=False)
+    return Method(name, init, step, member_state=False)

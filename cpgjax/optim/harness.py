@@ -26,6 +26,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from cpgjax._io import atomic_write_bytes, atomic_write_text
 from cpgjax.errors import JobError
+from cpgjax.optim import stopping
 from cpgjax.optim.methods import Evaluator, Method
 from cpgjax.optim.objective import Objective
 from cpgjax.optim.space import Space, decode, sample_uniform
@@ -69,6 +70,7 @@ class Result(NamedTuple):
     sim_steps: int
     history: list[dict]  # the log lines, one per iteration
     resumed_from: int  # iteration the run continued from (0: fresh)
+    stopped: str | None = None  # why the run ended before ``iterations`` (early stopping)
 
 
 def device_mesh(devices=None) -> Mesh:
@@ -307,9 +309,12 @@ def search(
     checkpoint_every: int = 1,
     mesh: Mesh | None = None,
     callback: Callable[[Progress], None] | None = None,
+    early_stop: stopping.EarlyStop | None = None,
 ) -> Result:
     """Run ``iterations`` iterations of ``method`` (counted from the start, so a resumed
-    run stops at the same place an uninterrupted one does)."""
+    run stops at the same place an uninterrupted one does), fewer if ``early_stop``
+    ends it; its counter is in the checkpoint, so a resumed run stops where an
+    uninterrupted one does."""
     if mesh is not None and population % mesh.size:
         raise JobError(f"population {population} is not a multiple of the {mesh.size} devices")
     if fingerprint is not None:
@@ -318,8 +323,10 @@ def search(
     state = init_state(method, space, start_z, population, seed)
     history: list[dict] = []
     done = 0
+    stop, stop_note = stopping.START, None
     if resume and store is not None and store.checkpoint_path.exists():
         state, meta = store.load_checkpoint(state)
+        stop, stop_note = stopping.from_meta(meta.get("early_stop")), meta.get("stopped")
         if fingerprint is not None and meta.get("fingerprint") != fingerprint:
             raise JobError(f"{store.checkpoint_path}: the job changed since this checkpoint was written; use --force to start over")
         done = int(meta["iteration"])
@@ -333,7 +340,7 @@ def search(
         shardings = state_shardings(method, state, population, mesh)
         state = place(state, shardings)
     step = build_step(method, space, objective, seed, mesh, shardings)
-    for i in range(done, iterations):
+    for i in range(done, iterations if stop_note is None else done):
         t0 = time.perf_counter()
         state, stats = step(state, jnp.int32(i))
         stats = {k: _host(v) for k, v in stats.items()}
@@ -351,18 +358,30 @@ def search(
             steps_per_s=steps_per_iter / max(seconds, 1e-9),
         )
         line = progress.log_line(method.name)
+        if early_stop is not None:
+            stop = stopping.update(early_stop, stop, best)
+            if stopping.stopped(early_stop, stop):
+                stop_note = line["stopped"] = stopping.message(early_stop, i + 1)
         history.append(line)
         if store is not None:
             store.append_log(line)
-            if (i + 1) % checkpoint_every == 0 or i + 1 == iterations:
-                store.save_checkpoint(state, {"iteration": i + 1, "fingerprint": fingerprint})
+            if (i + 1) % checkpoint_every == 0 or i + 1 == iterations or stop_note is not None:
+                meta = {"iteration": i + 1, "fingerprint": fingerprint}
+                if early_stop is not None:
+                    meta |= {"early_stop": stopping.to_meta(stop), "stopped": stop_note}
+                store.save_checkpoint(state, meta)
         if callback is not None:
             callback(progress)
+        if stop_note is not None:
+            done = i + 1
+            break
+    last = done if stop_note is not None else max(iterations, done)
     return Result(
         best_z=_host(state.best_z),
         best_f=float(_host(state.best_f)),
-        iterations=max(iterations, done),
-        sim_steps=max(iterations, done) * steps_per_iter,
+        iterations=last,
+        sim_steps=last * steps_per_iter,
         history=history,
         resumed_from=resumed_from,
+        stopped=stop_note,
     )

@@ -43,6 +43,8 @@ class Objective(NamedTuple):
     fn_args, args: optional ``fn_args(params, *args) == fn(params)`` with ``args``
       arrays (the simulator's start phases) that the harness passes to its jitted step
       as arguments, so that a new seed does not compile a new program.
+    differentiable: whether reverse mode gives a usable gradient of ``fn`` (an MJX model
+      needs ``iterations="1"``, docs/sim.md); ``method = "auto"`` asks.
     """
 
     fn: Callable[[CPGParams], jax.Array]
@@ -53,6 +55,7 @@ class Objective(NamedTuple):
     warmup: float = 0.0
     fn_args: Callable[..., jax.Array] | None = None
     args: tuple = ()
+    differentiable: bool = True
 
     def report(self, config: CPGConfig) -> dict:
         if self.evaluate is not None:
@@ -197,10 +200,16 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
         pos = res.pop("outputs").pos
         return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
 
+    try:
+        sim.check_differentiable(fn.plant)
+        differentiable = True
+    except InputError:
+        differentiable = False
     shoved = f", {len(pushes)} push{'es' if len(pushes) > 1 else ''}" if pushes else ""
     return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts{shoved}",
                      evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup),
-                     fn_args=getattr(fn, "with_shifts", None), args=(fn.shifts,) if hasattr(fn, "with_shifts") else ())
+                     fn_args=getattr(fn, "with_shifts", None), args=(fn.shifts,) if hasattr(fn, "with_shifts") else (),
+                     differentiable=differentiable)
 
 
 def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
