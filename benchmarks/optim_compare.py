@@ -36,10 +36,10 @@ from _results import record  # noqa: E402
 METHODS = ("gradient", "cmaes", "random")
 
 
-def target_of(best_any: float, start_value: float) -> float:
-    """90 % of the best (a distance, > 0); for a cost-like objective (<= 0, e.g. the
-    CPG-only ones) 90 % of the way from the start gait to the best instead."""
-    return 0.9 * best_any if best_any > 0 else start_value + 0.9 * (best_any - start_value)
+def target_of(best_any: float, start_value: float, fraction: float = 0.9) -> float:
+    """``fraction`` (90 %) of the best (a distance, > 0); for a cost-like objective (<= 0,
+    e.g. the CPG-only ones) that share of the way from the start gait to the best instead."""
+    return fraction * best_any if best_any > 0 else start_value + fraction * (best_any - start_value)
 
 
 def reach(history: list[dict], target: float) -> tuple[int | None, float | None]:

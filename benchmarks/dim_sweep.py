@@ -1,0 +1,212 @@
+"""Methods against the number of free variables: the same robot and objective, more of
+the network searched (issue 15, item 2).
+
+A level is a job file; every level must name the same robot, objective, horizon and
+options (the objective is the same, only ``[[vary]]`` differs). Shipped levels:
+
+* ``optimize/hexapod-forward-physical.toml``: the shipped job's structure, 8 variables;
+* ``optimize/hexapod-full-physical.toml``: the whole 3-oscillator network, 21 variables.
+
+Hook for the next levels: about 60 variables needs per-oscillator output shaping or
+hidden oscillators, which the parameters cannot express yet (``CPGParams`` has one
+output map, ``x + r sin(phi)``, and ``cpgjax.robots`` drives one actuator per
+oscillator); the salamander's hundreds need its robot in ``cpgjax.robots``. Either is
+one more job file on the command line once it exists: nothing here changes.
+
+For each level, method and seed the job runs its budget of forward simulator steps.
+Then, per level, targets at 90, 95 and 99 % of the best any run found at that level
+(for an objective <= 0, that share of the way from the start gait to the best:
+optim_compare.target_of), and per run the forward steps and wall time until its
+best-so-far first reaches each, with compilation excluded (the first iteration counted
+at the median iteration's time) and included (the first iteration as it ran). The
+gradient and the hybrid are counted at their forward steps; their backward passes are
+in the wall times. MJX robots are also scored on held-out starts (another seed, more
+starts). One record per run, appended to benchmarks/results.json, and a figure of steps
+and wall time to target against dimension.
+
+Usage:
+  python benchmarks/dim_sweep.py optimize/hexapod-forward-physical.toml optimize/hexapod-full-physical.toml
+      [--methods gradient cmaes hybrid sep_cmaes] [--seeds 0 1 2] [--population 256 --sim-steps 4000000]
+      [--label H100] [--out runs/dim_sweep] [--figure FILE] [--no-record]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from _results import record  # noqa: E402
+from optim_compare import target_of  # noqa: E402
+
+METHODS = ("gradient", "cmaes", "hybrid", "sep_cmaes")
+FRACTIONS = (0.90, 0.95, 0.99)
+# What makes two levels the same problem.
+_SAME = ("robot", "objective", "horizon", "options", "start")
+
+
+def to_target(history: list[dict], target: float) -> dict:
+    """Forward steps and wall seconds (compile excluded and included) until the
+    best-so-far first reaches ``target``; None where it never does."""
+    rest = [line["seconds"] for line in history[1:]]
+    first = statistics.median(rest) if rest else history[0]["seconds"]
+    excl = incl = 0.0
+    for k, line in enumerate(history):
+        excl += first if k == 0 else line["seconds"]
+        incl += line["seconds"]
+        if line["best"] >= target:
+            return {"steps": line["sim_steps"], "wall_s_excl_compile": excl, "wall_s_incl_compile": incl, "iteration": line["iteration"]}
+    return {"steps": None, "wall_s_excl_compile": None, "wall_s_incl_compile": None, "iteration": None}
+
+
+def check_levels(levels) -> None:
+    from cpgjax.errors import JobError
+
+    first = levels[0]
+    for job in levels[1:]:
+        for key in _SAME:
+            if job.raw.get(key) != first.raw.get(key):
+                raise JobError(f"{job.source}: key '{key}' differs from {first.source}'s: every level must be the same problem")
+
+
+def holdout_fn(base, n_starts: int):
+    """Held-out score of a params file (MJX robots; None for the CPG-only ones)."""
+    if base.robot == "cpg":
+        return None
+    from cpgjax import jobs, params, robots, sim
+
+    robot = robots.get_robot(base.robot)
+    start = jobs.start_config(base)
+    warmup = base.options.get("warmup", sim.DEFAULT_WARMUP)
+
+    def ev(cfg):
+        cfg = params.load(cfg) if isinstance(cfg, (str, Path)) else cfg
+        return sim.evaluate(robot, cfg, base.horizon, seed=1000, objective=base.objective, n_starts=n_starts, warmup=warmup)["objective"]
+
+    ev.start = lambda: ev(start)
+    return ev
+
+
+def plot(path: Path, records: list[dict], title: str) -> None:
+    """Steps and wall time (compile excluded) to each target against dimension, the mean
+    over the seeds that reached it; a method that missed a target on every seed has no point."""
+    from cpgjax.plots import save_figure, subplots
+
+    fig, axes = subplots(1, 2, figsize=(11, 4.2))
+    fig.subplots_adjust(wspace=0.3)
+    styles = {0.90: "-", 0.95: "--", 0.99: ":"}
+    methods = sorted({r["method"] for r in records}, key=lambda m: METHODS.index(m) if m in METHODS else 99)
+    for c, m in enumerate(methods):
+        mine = [r for r in records if r["method"] == m]
+        dims = sorted({r["dim"] for r in mine})
+        for frac, ls in styles.items():
+            key = f"{round(frac * 100)}pct"
+            for ax, what in zip(axes, ("steps", "wall_s_excl_compile")):
+                xs, ys = [], []
+                for d in dims:
+                    vals = [r["to_target"][key][what] for r in mine if r["dim"] == d and r["to_target"][key][what] is not None]
+                    if vals:
+                        xs.append(d)
+                        ys.append(statistics.mean(vals))
+                if xs:
+                    ax.plot(xs, ys, ls, marker="o", color=f"C{c}", label=f"{m} {key.replace('pct', ' %')}")
+    axes[0].set_ylabel("forward simulator steps to target")
+    axes[1].set_ylabel("wall time to target, compile excluded (s)")
+    for ax in axes:
+        ax.set_xlabel("free variables")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7, ncol=2)
+    fig.suptitle(title, fontsize=10)
+    save_figure(fig, path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("jobs", nargs="+", help="one job file per level (same robot and objective)")
+    ap.add_argument("--methods", nargs="+", default=list(METHODS))
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--population", type=int, help="override every level's population (e.g. 256 on a GPU)")
+    ap.add_argument("--sim-steps", type=int, help="override every level's budget (forward simulator steps per run)")
+    ap.add_argument("--holdout-starts", type=int, default=16)
+    ap.add_argument("--label", default="", help="what this run is, in every record (e.g. 'CPU smoke', 'H100')")
+    ap.add_argument("--out", default="runs/dim_sweep")
+    ap.add_argument("--figure", help="figure file (default OUT/dim_sweep.png)")
+    ap.add_argument("--no-record", action="store_true")
+    a = ap.parse_args(argv)
+
+    import jax
+
+    from cpgjax import cache, jobs
+
+    cache.enable()
+    levels = [jobs.override(jobs.load(p), population=a.population, sim_steps=a.sim_steps) for p in a.jobs]
+    check_levels(levels)
+    holdout = holdout_fn(levels[0], a.holdout_starts)
+    start_holdout = holdout.start() if holdout else None
+    records = []
+    for base in levels:
+        runs = []
+        for seed in a.seeds:
+            for method in a.methods:
+                job = jobs.override(base, seed=seed)
+                out = Path(a.out) / f"{base.name}-{method}-s{seed}"
+                t0 = time.perf_counter()
+                o = jobs.run_job(job, out, method=method, force=True, plots=False)
+                total = time.perf_counter() - t0
+                history = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+                runs.append((method, seed, out, o, history, total))
+                print(f"{base.name} {method} seed {seed}: best {o.best_value:.5g} in {total:.0f} s", file=sys.stderr)
+        best_any = max(r[3].best_value for r in runs)
+        start_value = runs[0][3].start_value
+        targets = {f"{round(f * 100)}pct": target_of(best_any, start_value, f) for f in FRACTIONS}
+        for method, seed, out, o, history, total in runs:
+            rest = [line["seconds"] for line in history[1:]]
+            records.append({
+                "benchmark": "dim_sweep",
+                "label": a.label,
+                "level": base.name,
+                "robot": base.robot,
+                "objective": base.objective,
+                "dim": len(o.summary["variables"]),
+                "method": method,
+                "seed": seed,
+                "population": o.summary["population"],
+                "iterations": o.iterations,
+                "budget_sim_steps": o.sim_steps,
+                "backend": jax.default_backend(),
+                "best": o.best_value,
+                "best_any_method": best_any,
+                "start_value": start_value,
+                "targets": targets,
+                "to_target": {k: to_target(history, t) for k, t in targets.items()},
+                "holdout_best": holdout(out / "best.json") if holdout else None,
+                "holdout_start": start_holdout,
+                "total_wall_s_incl_compile": total,
+                "first_iteration_s_incl_compile": history[0]["seconds"],
+                "median_iteration_s": statistics.median(rest) if rest else None,
+                "step_convention": "forward simulator steps for every method; gradient and hybrid backward passes are in the wall times only",
+            })
+    for r in records:
+        t = r["to_target"]
+        cells = "  ".join(f"{k}: {v['steps'] if v['steps'] is not None else '-'} steps / "
+                          f"{v['wall_s_excl_compile']:.2f} s" if v["steps"] is not None else f"{k}: never" for k, v in t.items())
+        print(f"{r['dim']:>4} {r['method']:<10} s{r['seed']}  best {r['best']:.5g}  held-out {r['holdout_best'] if r['holdout_best'] is None else round(r['holdout_best'], 5)}  {cells}")
+    figure = Path(a.figure) if a.figure else Path(a.out) / "dim_sweep.png"
+    dims = sorted({r["dim"] for r in records})
+    plot(figure, records, f"{levels[0].robot} {levels[0].objective}: dimensions {dims}, {a.label or jax.default_backend()}, "
+                          f"seeds {a.seeds}, population {a.population or 'per job'}")
+    print(f"figure: {figure}", file=sys.stderr)
+    if not a.no_record:
+        record(records)
+    return 0 if all(math.isfinite(r["best"]) for r in records) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
