@@ -36,7 +36,7 @@ def test_each_method_keeps_bounds_its_own_way(tmp_path):
 
     job = jobs.load(write_job(tmp_path))
     modes = {m: jobs.constrain(dataclasses.replace(job, method=m)) for m in jobs.METHODS}
-    assert modes == {"gradient": "project", "cmaes": "reparam", "random": "reparam"}
+    assert modes == {"gradient": "project", "cmaes": "reparam", "random": "reparam", "hybrid": "project", "sep_cmaes": "reparam"}
     path = write_job(tmp_path, extra="")
     path.write_text(path.read_text().replace('optimizer = "adam"', 'optimizer = "adam"\nconstrain = "reparam"'))
     job = jobs.load(path)
