@@ -166,9 +166,10 @@ def main(argv=None) -> int:
         best_any = max(r[3].best_value for r in runs)
         start_value = runs[0][3].start_value
         targets = {f"{round(f * 100)}pct": target_of(best_any, start_value, f) for f in FRACTIONS}
+        level = []
         for method, seed, out, o, history, total in runs:
             rest = [line["seconds"] for line in history[1:]]
-            records.append({
+            level.append({
                 "benchmark": "dim_sweep",
                 "label": a.label,
                 "level": base.name,
@@ -193,6 +194,9 @@ def main(argv=None) -> int:
                 "median_iteration_s": statistics.median(rest) if rest else None,
                 "step_convention": "forward simulator steps for every method; gradient and hybrid backward passes are in the wall times only",
             })
+        if not a.no_record:  # level by level: a run cut short keeps the levels it finished
+            record(level)
+        records += level
     for r in records:
         t = r["to_target"]
         cells = "  ".join(f"{k}: {v['steps'] if v['steps'] is not None else '-'} steps / "
@@ -203,8 +207,6 @@ def main(argv=None) -> int:
     plot(figure, records, f"{levels[0].robot} {levels[0].objective}: dimensions {dims}, {a.label or jax.default_backend()}, "
                           f"seeds {a.seeds}, population {a.population or 'per job'}")
     print(f"figure: {figure}", file=sys.stderr)
-    if not a.no_record:
-        record(records)
     return 0 if all(math.isfinite(r["best"]) for r in records) else 1
 
 

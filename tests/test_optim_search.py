@@ -65,7 +65,7 @@ def stopped_run(tmp_path_factory):
 
 
 def test_early_stop_ends_the_run_and_says_so(stopped_run):
-    job, tmp, o = stopped_run
+    _, tmp, o = stopped_run
     k = o.iterations
     assert 4 < k < 60
     msg = f"stopped early at iteration {k}: no improvement for 4 iterations"
