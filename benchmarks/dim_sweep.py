@@ -27,7 +27,9 @@ and wall time to target against dimension.
 Usage:
   python benchmarks/dim_sweep.py optimize/hexapod-forward-physical.toml optimize/hexapod-full-physical.toml
       [--methods gradient cmaes hybrid sep_cmaes] [--seeds 0 1 2] [--population 256 --sim-steps 4000000]
-      [--label H100] [--out runs/dim_sweep] [--figure FILE] [--no-record]
+      [--label H100] [--out runs/dim_sweep] [--figure FILE] [--no-record] [--results FILE]
+  python benchmarks/dim_sweep.py --plot-only H100 [--results FILE] --figure FILE
+      # the figure from recorded runs with that label (e.g. levels run one command each)
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from _results import record  # noqa: E402
+from _results import RESULTS, record  # noqa: E402
 from optim_compare import target_of  # noqa: E402
 
 METHODS = ("gradient", "cmaes", "hybrid", "sep_cmaes")
@@ -129,7 +131,7 @@ def plot(path: Path, records: list[dict], title: str) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("jobs", nargs="+", help="one job file per level (same robot and objective)")
+    ap.add_argument("jobs", nargs="*", help="one job file per level (same robot and objective)")
     ap.add_argument("--methods", nargs="+", default=list(METHODS))
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--population", type=int, help="override every level's population (e.g. 256 on a GPU)")
@@ -139,7 +141,21 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="runs/dim_sweep")
     ap.add_argument("--figure", help="figure file (default OUT/dim_sweep.png)")
     ap.add_argument("--no-record", action="store_true")
+    ap.add_argument("--results", type=Path, default=RESULTS, help="the records file to append to (and read, with --plot-only)")
+    ap.add_argument("--plot-only", metavar="LABEL", help="no runs: draw the figure from the recorded runs with this label")
     a = ap.parse_args(argv)
+    if a.plot_only is not None:
+        records = [r for r in json.loads(a.results.read_text()) if r.get("benchmark") == "dim_sweep" and r.get("label") == a.plot_only]
+        if not records:
+            ap.error(f"{a.results}: no dim_sweep records labelled '{a.plot_only}'")
+        dims = sorted({r["dim"] for r in records})
+        seeds = sorted({r["seed"] for r in records})
+        figure = Path(a.figure or "dim_sweep.png")
+        plot(figure, records, f"{records[0]['robot']} {records[0]['objective']}: dimensions {dims}, {a.plot_only}, seeds {seeds}")
+        print(f"figure: {figure}", file=sys.stderr)
+        return 0
+    if not a.jobs:
+        ap.error("give the job files of the levels (or --plot-only LABEL)")
 
     import jax
 
@@ -195,7 +211,7 @@ def main(argv=None) -> int:
                 "step_convention": "forward simulator steps for every method; gradient and hybrid backward passes are in the wall times only",
             })
         if not a.no_record:  # level by level: a run cut short keeps the levels it finished
-            record(level)
+            record(level, a.results)
         records += level
     for r in records:
         t = r["to_target"]
