@@ -28,7 +28,7 @@ Usage:
   python benchmarks/dim_sweep.py optimize/hexapod-forward-physical.toml optimize/hexapod-full-physical.toml
       [--methods gradient cmaes hybrid sep_cmaes] [--seeds 0 1 2] [--population 256 --sim-steps 4000000]
       [--label H100] [--out runs/dim_sweep] [--figure FILE] [--no-record] [--results FILE]
-  python benchmarks/dim_sweep.py --plot-only H100 [--results FILE] --figure FILE
+  python benchmarks/dim_sweep.py --plot-only H100 [RECORDS.json ...] --figure FILE
       # the figure from recorded runs with that label (e.g. levels run one command each)
 """
 
@@ -145,9 +145,10 @@ def main(argv=None) -> int:
     ap.add_argument("--plot-only", metavar="LABEL", help="no runs: draw the figure from the recorded runs with this label")
     a = ap.parse_args(argv)
     if a.plot_only is not None:
-        records = [r for r in json.loads(a.results.read_text()) if r.get("benchmark") == "dim_sweep" and r.get("label") == a.plot_only]
+        files = [Path(f) for f in a.jobs] or [a.results]  # here the positional arguments are records files
+        records = [r for f in files for r in json.loads(f.read_text()) if r.get("benchmark") == "dim_sweep" and r.get("label") == a.plot_only]
         if not records:
-            ap.error(f"{a.results}: no dim_sweep records labelled '{a.plot_only}'")
+            ap.error(f"{', '.join(map(str, files))}: no dim_sweep records labelled '{a.plot_only}'")
         dims = sorted({r["dim"] for r in records})
         seeds = sorted({r["seed"] for r in records})
         figure = Path(a.figure or "dim_sweep.png")
