@@ -25,7 +25,7 @@ from _jobs import write_job
 assert jax.device_count() == 4, jax.devices()
 tmp = Path(sys.argv[1])
 out = {}
-for method in ("gradient", "cmaes", "random"):
+for method in ("gradient", "cmaes", "random", "hybrid"):
     job = jobs.load(write_job(tmp, f"{method}.toml", method=method, iterations=5))
     runs = {}
     for n in (4, 1):
@@ -48,7 +48,7 @@ def test_sharded_population_equals_single_device(tmp_path):
     assert run.returncode == 0, run.stderr[-3000:]
     out = json.loads(run.stdout.strip().splitlines()[-1])
     assert out["default_devices"] == 4
-    for method in ("gradient", "cmaes", "random"):
+    for method in ("gradient", "cmaes", "random", "hybrid"):
         four, one = out[method]["4"], out[method]["1"]
         assert four["devices"] == 4 and one["devices"] == 1
         assert four["log_best"] == one["log_best"], method
