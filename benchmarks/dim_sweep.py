@@ -163,7 +163,7 @@ def main(argv=None) -> int:
     from cpgjax import cache, jobs
 
     cache.enable()
-    levels = [jobs.override(jobs.load(p), population=a.population, sim_steps=a.sim_steps) for p in a.jobs]
+    levels = [jobs.override(jobs.load(p), population=a.population, sim_steps=a.sim_steps, early_stop=False) for p in a.jobs]
     check_levels(levels)
     holdout = holdout_fn(levels[0], a.holdout_starts)
     start_holdout = holdout.start() if holdout else None

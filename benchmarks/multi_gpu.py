@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     if counts[0] < 1 or counts[-1] > len(devices):
         raise SystemExit(f"--devices must be between 1 and the {len(devices)} devices present, got {counts}")
     cache.enable()
-    job = jobs.override(jobs.load(a.job), population=a.population, sim_steps=a.sim_steps, seed=a.seed)
+    job = jobs.override(jobs.load(a.job), population=a.population, sim_steps=a.sim_steps, seed=a.seed, early_stop=False)
     job = jobs.for_method(job)
     bad = [n for n in counts if job.population % n]
     if bad:

@@ -77,7 +77,8 @@ def main(argv=None) -> int:
 
     cache.enable()
     base = jobs.load(a.job)
-    base = jobs.override(base, population=a.population, sim_steps=a.sim_steps)
+    # fixed budgets: a job's [early_stop] would end methods at different points
+    base = jobs.override(base, population=a.population, sim_steps=a.sim_steps, early_stop=False)
     runs = []
     for seed in a.seeds:
         for method in a.methods:

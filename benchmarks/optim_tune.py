@@ -97,7 +97,7 @@ def main(argv=None) -> int:
     from cpgjax import cache, jobs
 
     cache.enable()
-    base = jobs.load(a.job)
+    base = jobs.override(jobs.load(a.job), early_stop=False)  # runs stop at the threshold instead
     records = []
     for k, (method, pop, table, options) in enumerate(CONFIGS):
         if a.only is not None and k not in a.only:

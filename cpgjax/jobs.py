@@ -286,11 +286,14 @@ def early_stop(raw: dict, source: str = "job"):
 
 
 def override(job: Job, *, population: int | None = None, sim_steps: int | None = None,
-             seed: int | None = None) -> Job:
+             seed: int | None = None, early_stop: bool | None = None) -> Job:
     """The job with its population (every method's: a method table's own population
-    goes), budget in simulator steps or seed replaced, validated again. The changes
-    are in ``job.raw``, so they reach job.json and the resume fingerprint."""
+    goes), budget in simulator steps or seed replaced, or (``early_stop=False``) its
+    ``[early_stop]`` removed (benchmarks compare fixed budgets), validated again. The
+    changes are in ``job.raw``, so they reach job.json and the resume fingerprint."""
     raw = dict(job.raw)
+    if early_stop is False:
+        raw.pop("early_stop", None)
     if population is not None:
         raw["population"] = population
         for table in METHODS:

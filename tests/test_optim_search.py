@@ -193,3 +193,12 @@ def test_auto_job_records_its_choice(tmp_path):
     assert o.summary["method"] == "gradient"
     assert o.summary["auto"] == auto.choose(4, 4, True)._asdict()
     assert _lines(tmp_path / "run")[0]["method"] == "gradient"
+
+
+def test_the_shipped_forward_job_stops_early_and_benchmarks_can_turn_it_off():
+    from pathlib import Path
+
+    job = jobs.load(Path(__file__).resolve().parents[1] / "optimize" / "hexapod-forward.toml")
+    assert jobs.early_stop(job.raw, job.source) == stopping.EarlyStop(50, 1e-4)
+    off = jobs.override(job, early_stop=False)
+    assert jobs.early_stop(off.raw, off.source) is None and "early_stop" not in jobs.fingerprint(off)

@@ -31,6 +31,7 @@ def add_parser(sub):
                    help="override the members searched in parallel, every method's (e.g. hundreds on a GPU)")
     p.add_argument("--sim-steps", type=_positive_int, metavar="N", help="override the budget: N simulator steps")
     p.add_argument("--seed", type=int, metavar="N", help="override the job's seed")
+    p.add_argument("--no-early-stop", action="store_true", help="run the whole budget even if the job has [early_stop]")
     p.add_argument("--resume", action="store_true", help="continue the run in DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="overwrite the run in DIR")
     p.add_argument("--cache-dir", metavar="DIR", help="JAX compilation cache folder (default: the job's cache_dir, else $CPGJAX_CACHE_DIR or ~/.cache/cpgjax/jax)")
@@ -54,7 +55,8 @@ def run(args) -> int:
 
     if args.resume and args.force:
         raise InputError("--resume and --force contradict each other")
-    job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed)
+    job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed,
+                        early_stop=False if args.no_early_stop else None)
     if args.cache_dir or job.cache_dir:
         cache.enable(args.cache_dir or job.cache_dir)
     _distributed(job)
