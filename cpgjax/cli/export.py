@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 from cpgjax.errors import InputError
 
+EXAMPLE = "cpgjax export runs/hexapod-forward/best.json forward.json --robot hexapod3 --out firmware/hexapod"
 NO_ROBOT = "none"
 
 
@@ -67,5 +67,5 @@ def run(args) -> int:
             kwargs["mounting"] = load_mounting(args.servos, [jm.actuator for jm in robot.joints])
     result = export(configs, args.out, names=names, sources=[Path(p).name for p in args.params],
                     fixed_point=args.fixed_point, **kwargs)
-    sys.stdout.write(json.dumps(result.summary()) + "\n")
+    args.stdout.write(json.dumps(result.summary()) + "\n")
     return 0

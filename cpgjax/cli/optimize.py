@@ -7,6 +7,8 @@ import sys
 
 from cpgjax.errors import InputError
 
+EXAMPLE = "cpgjax optimize optimize/hexapod-forward.toml"
+
 
 def _positive_int(text: str) -> int:
     import argparse
@@ -82,5 +84,5 @@ def run(args) -> int:
     chosen = f" (auto chose {s['method']}: {s['auto']['reason']})" if "auto" in s else ""
     stopped = f" ({s['stopped_early']})" if s.get("stopped_early") else ""
     print(f"{job.name}: best {s['objective']} = {outcome.best_value:.6g}{ratio} after {outcome.iterations} iterations, "
-          f"{outcome.sim_steps:,} simulator steps{stopped}{chosen} -> {outcome.out / 'best.json'}")
+          f"{outcome.sim_steps:,} simulator steps{stopped}{chosen} -> {outcome.out / 'best.json'}", file=args.stdout)
     return 0
