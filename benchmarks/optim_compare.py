@@ -36,10 +36,10 @@ from _results import record  # noqa: E402
 METHODS = ("gradient", "cmaes", "random")
 
 
-def target_of(best_any: float, start_value: float) -> float:
-    """90 % of the best (a distance, > 0); for a cost-like objective (<= 0, e.g. the
-    CPG-only ones) 90 % of the way from the start gait to the best instead."""
-    return 0.9 * best_any if best_any > 0 else start_value + 0.9 * (best_any - start_value)
+def target_of(best_any: float, start_value: float, fraction: float = 0.9) -> float:
+    """``fraction`` (90 %) of the best (a distance, > 0); for a cost-like objective (<= 0,
+    e.g. the CPG-only ones) that share of the way from the start gait to the best instead."""
+    return fraction * best_any if best_any > 0 else start_value + fraction * (best_any - start_value)
 
 
 def reach(history: list[dict], target: float) -> tuple[int | None, float | None]:
@@ -77,7 +77,8 @@ def main(argv=None) -> int:
 
     cache.enable()
     base = jobs.load(a.job)
-    base = jobs.override(base, population=a.population, sim_steps=a.sim_steps)
+    # fixed budgets: a job's [early_stop] would end methods at different points
+    base = jobs.override(base, population=a.population, sim_steps=a.sim_steps, early_stop=False)
     runs = []
     for seed in a.seeds:
         for method in a.methods:
