@@ -21,7 +21,7 @@ from typing import Sequence
 
 import numpy as np
 
-from cpgjax import __version__
+from cpgjax import __version__, drive
 from cpgjax._io import temporary_folder
 from cpgjax.errors import ExportError
 from cpgjax.export import _c, fixed
@@ -127,6 +127,9 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
         _c.check_identifier(name, "gait name")
     _c.check_unique(list(names), "gait name")
     out = [validate(c, f"gait '{name}'") for c, name in zip(configs, names)]
+    for cfg, name in zip(out, names):
+        if not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
+            raise ExportError(f"gait '{name}': drive maps are not exported yet")
     first = out[0]
     for joint in first.joints:
         _c.check_identifier(joint, "joint name")
