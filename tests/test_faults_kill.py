@@ -28,7 +28,8 @@ from cpgjax import jobs, runlock
 ROOT = Path(__file__).resolve().parents[1]
 ITERATIONS = 30
 # Kills per method: 20 for the gradient (the most state: positions and Adam moments),
-# fewer for the others to stay in the suite's budget; the slow variant kills each 20 times.
+# fewer for two others to stay in the suite's budget; the slow variant kills every other
+# method of jobs.METHODS 20 times.
 KILLS = {"gradient": 20, "cmaes": 3, "random": 3}
 # summary.json's only field that says how the run went rather than what it found.
 NOT_COMPARED = ("resumed_from",)
@@ -222,7 +223,7 @@ def test_sigkill_at_random_moments_then_resume_equals_uninterrupted(zygote, tmp_
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", [m for m in KILLS if KILLS[m] < 20])
+@pytest.mark.parametrize("method", [m for m in jobs.METHODS if KILLS.get(m, 0) < 20])
 def test_sigkill_twenty_times(zygote, tmp_path, method):
     _kills(zygote, tmp_path, method, 20)
 

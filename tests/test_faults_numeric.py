@@ -113,7 +113,7 @@ def test_nan_or_inf_in_the_gradient_restarts_members():
     assert np.isfinite(float(state.best_f))
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", jobs.METHODS)
 def test_nan_or_inf_in_any_state_entry_restarts_and_is_counted(method):
     """For every state entry that the method's init makes finite, NaN or inf put there
     between two iterations is restarted in the next one and counted in n_bad: the
