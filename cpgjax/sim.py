@@ -295,6 +295,7 @@ def rollout(
     chunk: int | None = None,
     truncate: bool = False,
     unroll: int = 1,
+    medium=None,
 ):
     """Run CPG and physics together for ``n_steps`` CPG steps.
 
@@ -319,6 +320,9 @@ def rollout(
         boundaries (truncated backpropagation, measured in docs/sim.md; off by default).
       unroll: CPG steps per loop iteration of the scan (> 1 also unrolls the physics
         substeps): fewer loop iterations on an accelerator, longer compiles.
+      medium: optional :class:`cpgjax.media.Medium` (water): its forces are added to
+        ``xfrc_applied`` before every physics substep. None (default) leaves the
+        program as it was without media.
 
     Returns:
       (final CPG state, final mjx.Data, :class:`SimOut`).
@@ -332,6 +336,18 @@ def rollout(
     def physics(d, _):
         d = mjx.step(model, d)
         return d, jnp.sum(jnp.abs(d.qfrc_actuator * d.qvel))
+
+    if medium is not None:
+        from cpgjax import media
+
+        dry = physics
+
+        def physics(d, _):
+            # The push stays in xfrc_applied between substeps; the medium's part is
+            # recomputed each substep and not carried over.
+            base = d.xfrc_applied
+            d, p = dry(d.replace(xfrc_applied=base + media.xfrc(medium, model, d)), _)
+            return d.replace(xfrc_applied=base), p
 
     def body(carry, xs):
         state, d = carry
