@@ -24,12 +24,12 @@
     * total length 0.85 m (published): head 0.10 m + six elements of 0.09 m + tail
       0.21 m;
     * cross-section: capsules of radius 30 mm (a 6 cm diameter shell; the real robot's
-      modules are about that size in the photograph), the tail 20 mm with a vertical fin
+      modules are about that size in the photograph), the tail 15 mm with a vertical fin
       (a thin box, 60 mm high) that only the water sees;
     * masses: head 0.20 kg, each element 0.18 kg (motor, gearbox, battery share,
-      shell), tail 0.12 kg, each limb 0.03 kg: 1.52 kg. Each element displaces about
-      0.20 kg of water (density about 910 kg/m^3), so the robot floats, as the real
-      one swims at the surface;
+      shell), tail 0.16 kg, each limb 0.03 kg: 1.56 kg. Each element displaces about
+      0.20 kg of water (density about 910 kg/m^3; head 890, tail 870, limbs 1360), so
+      the robot floats level, as the real one swims at the surface;
     * limbs: hip on the element's side (30 mm off the midline), leg 60 mm long
       (capsule radius 8 mm), foot sphere radius 12 mm 20 mm further out;
     * belly: the body capsules touch the floor too (contype/conaffinity, not pairs, so
@@ -147,8 +147,8 @@
 
                   <body name="tail" pos="-0.09 0 0">
                     <joint name="tail_joint" class="body" stiffness="0.5" damping="0.02" armature="0.001"/>
-                    <inertial pos="-0.09 0 0" mass="0.12" diaginertia="3e-5 4.5e-4 4.5e-4"/>
-                    <geom name="tail" class="body" size="0.02" fromto="-0.02 0 0 -0.19 0 0"/>
+                    <inertial pos="-0.09 0 0" mass="0.16" diaginertia="3e-5 6e-4 6e-4"/>
+                    <geom name="tail" class="body" size="0.015" fromto="-0.015 0 0 -0.195 0 0"/>
                     <geom name="tail_fin" type="box" pos="-0.14 0 0" size="0.07 0.003 0.03" rgba="0.95 0.6 0.1 0.6"/>
                   </body>
                 </body>

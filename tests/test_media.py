@@ -110,7 +110,7 @@ def test_wet_fraction_is_smooth_at_the_surface():
     above, below = float(_buoyancy(0.2)), float(_buoyancy(-0.2))
     assert above < 1e-6 * full and abs(below - full) < 1e-6 * full, (above, below, full)
     assert abs(float(_buoyancy(0.0)) - full / 2) < 1e-4 * full
-    slopes = jax.vmap(jax.grad(_buoyancy))(jnp.linspace(-0.03, 0.03, 7))
+    slopes = jax.jit(jax.vmap(jax.grad(_buoyancy)))(jnp.linspace(-0.03, 0.03, 7))
     # d F / d z = -F sigma' / width: -F / (4 width) at the surface, nonzero across it
     assert np.all(np.asarray(slopes) < -0.01 * full / media.DEFAULT_WIDTH), slopes
     assert abs(float(slopes[3]) + full / (4 * media.DEFAULT_WIDTH)) < 1e-3 * full / media.DEFAULT_WIDTH
