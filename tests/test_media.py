@@ -99,6 +99,7 @@ EYE = jnp.eye(3)[None]
 SHALLOW = media.Water(surface_z=0.0, shore_x=-1.0)
 
 
+@jax.jit
 def _buoyancy(z, x=0.0, water=SHALLOW):
     p = jnp.array([[x, 0.0, z]])
     zero = jnp.zeros((1, 3))
