@@ -19,14 +19,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from mujoco import mjx  # noqa: E402
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import mjx
 
-from cpgjax import cache, media, network, robots, sim  # noqa: E402
-from cpgjax.params import CPGParams, CPGState  # noqa: E402
+from cpgjax import cache, media, network, robots, sim
+from cpgjax.params import CPGParams, CPGState
 
 BOX = """
 <mujoco>

@@ -154,11 +154,20 @@ def forces(water: Water, links: Links, xpos, xmat, xipos, ang, lin):
 def xfrc(medium: Medium, model, data):
     """The medium's forces as a full ``xfrc_applied`` array (nbody, 6), from an
     mjx.Model and mjx.Data (their fields only)."""
-    b = jnp.asarray(medium.links.body)
-    root_com = data.subtree_com[jnp.asarray(model.body_rootid)[b]]
+    body = medium.links.body
+    nbody = data.xfrc_applied.shape[0]
+    if isinstance(body, np.ndarray) and np.array_equal(body, np.arange(1, nbody)):
+        # every body but the world (the usual case): slices, no gather or scatter
+        b = slice(1, None)
+    else:
+        b = jnp.asarray(body)
+    root_com = data.subtree_com[np.asarray(model.body_rootid)[1:] if isinstance(b, slice) else jnp.asarray(model.body_rootid)[b]]
     ang, lin = point_velocity(data.cvel[b], data.xipos[b], root_com)
     f = forces(medium.water, medium.links, data.xpos[b], data.xmat[b], data.xipos[b], ang, lin)
-    return jnp.zeros_like(data.xfrc_applied).at[b].set(f.astype(data.xfrc_applied.dtype))
+    f = f.astype(data.xfrc_applied.dtype)
+    if isinstance(b, slice):
+        return jnp.concatenate([jnp.zeros((1, 6), f.dtype), f])
+    return jnp.zeros_like(data.xfrc_applied).at[b].set(f)
 
 
 # --------------------------------------------------------------------------- from a model

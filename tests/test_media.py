@@ -2,7 +2,8 @@
 one-body world, the smooth surface and edge, geometry read from a model, and that a
 rollout without a medium is the program it was.
 
-One small MJX compile (a free box in deep water, 2 s); the rest is physics-free."""
+One small MJX compile (a free box in deep water, 2 s, with forward-mode derivatives);
+the rest is physics-free."""
 
 from __future__ import annotations
 
@@ -36,15 +37,17 @@ SECONDS = 2.0
 
 @pytest.fixture(scope="module")
 def box_run():
+    """One compiled program: the velocity trajectory (aux) and, by forward-mode autodiff
+    through the same 2 s of MJX, the final velocity's Jacobian w.r.t. (Cd_x, rho)."""
     from mujoco import mjx
 
     m = mujoco.MjModel.from_xml_string(BOX_XML)
     mx = mjx.put_model(m)
-    medium = media.Medium(WATER, media.links_from_model(m))
+    links = media.links_from_model(m)
     n = round(SECONDS / m.opt.timestep)
 
-    @jax.jit
-    def run(medium):
+    def final_velocity(cd_x, rho):
+        medium = media.Medium(WATER._replace(density=rho, cd=jnp.stack([cd_x, CD_Z * 1.0, CD_Z * 1.0])), links)
         d = mjx.make_data(mx).replace(qvel=jnp.zeros(6).at[0].set(V0))  # gliding along x, sinking in z
         d = mjx.forward(mx, d)
 
@@ -52,13 +55,16 @@ def box_run():
             d = mjx.step(mx, d.replace(xfrc_applied=media.xfrc(medium, mx, d)))
             return d, d.qvel[:3]
 
-        return jax.lax.scan(step, d, None, length=n)[1]
+        d, vel = jax.lax.scan(step, d, None, length=n)
+        return d.qvel[:3], vel
 
-    return m, medium, np.asarray(run(medium))
+    jac, vel = jax.jit(jax.jacfwd(final_velocity, argnums=(0, 1), has_aux=True))(
+        jnp.float32(CD_X), jnp.float32(media.WATER_DENSITY))
+    return m, media.Medium(WATER, links), np.asarray(vel), np.asarray(jac)
 
 
 def test_links_read_from_the_model(box_run):
-    _, medium, _ = box_run
+    _, medium, _, _ = box_run
     np.testing.assert_allclose(medium.links.half, [[0.05, 0.05, 0.05]], rtol=1e-6)
     np.testing.assert_allclose(medium.links.volume, [SIDE**3], rtol=1e-6)
     np.testing.assert_allclose(medium.links.centre, [[0, 0, 0]], atol=1e-9)
@@ -68,7 +74,7 @@ def test_links_read_from_the_model(box_run):
 def test_sinking_reaches_the_terminal_velocity(box_run):
     """v_t = sqrt(2 (m - rho V) g / (rho Cd A)); the approach is v_t tanh(g' t / v_t)
     with g' = (m - rho V) g / m (no added mass in this drag law)."""
-    _, _, vel = box_run
+    _, _, vel, _ = box_run
     rho, area, g = media.WATER_DENSITY, SIDE**2, 9.81
     v_t = math.sqrt(2 * (MASS - rho * SIDE**3) * g / (rho * CD_Z * area))
     t = np.arange(1, len(vel) + 1) * 0.005
@@ -81,7 +87,7 @@ def test_sinking_reaches_the_terminal_velocity(box_run):
 
 def test_gliding_decays_hyperbolically(box_run):
     """m dv/dt = -k v |v| with k = rho Cd A / 2: v = v0 / (1 + k v0 t / m)."""
-    _, _, vel = box_run
+    _, _, vel, _ = box_run
     k = 0.5 * media.WATER_DENSITY * CD_X * SIDE**2
     t = np.arange(1, len(vel) + 1) * 0.005
     expect = V0 / (1 + k * V0 * t / MASS)
@@ -159,3 +165,17 @@ def test_bad_geometry_and_pool_fail_clearly():
         media.links_from_model(m)
     with pytest.raises(InputError, match="pool depth"):
         media.pool(ONE, depth=-1.0)
+
+
+def test_gradients_through_the_water_match_the_drag_law(box_run):
+    """d v_x(T) / d Cd_x of the glide and d v_z(T) / d rho of the sinking box, by
+    autodiff through MJX, against the closed forms' derivatives."""
+    jac = box_run[3]  # rows: d / d Cd_x, d / d rho; columns: v_x, v_y, v_z
+    rho, area, g = media.WATER_DENSITY, SIDE**2, 9.81
+    a = 0.5 * rho * area * V0 / MASS
+    dvx_dcd = -V0 * a * SECONDS / (1 + a * CD_X * SECONDS) ** 2
+    v_t = math.sqrt(2 * (MASS - rho * SIDE**3) * g / (rho * CD_Z * area))
+    dvz_drho = g * MASS / (v_t * CD_Z * area * rho**2)
+    assert np.all(np.isfinite(jac))
+    np.testing.assert_allclose(jac[0, 0], dvx_dcd, rtol=0.02)
+    np.testing.assert_allclose(jac[1, 2], dvz_drho, rtol=0.03)
