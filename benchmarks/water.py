@@ -13,6 +13,7 @@ per second. Appends one record to benchmarks/results.json. Runs on CPU or GPU.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -106,9 +107,11 @@ def salamander_speed(batch, seconds):
         compiled = run.lower(amp).compile()
         t_compile = time.perf_counter() - t0
         jax.block_until_ready(compiled(amp))
-        t0 = time.perf_counter()
-        jax.block_until_ready(compiled(amp))
-        t_run = time.perf_counter() - t0
+        t_run = math.inf
+        for _ in range(5):  # best of 5: the machine may be shared
+            t0 = time.perf_counter()
+            jax.block_until_ready(compiled(amp))
+            t_run = min(t_run, time.perf_counter() - t0)
         steps = batch * n * plant.substeps
         results[variant] = {"compile_s": round(t_compile, 1), "physics_steps_per_s": round(steps / t_run)}
         print(variant, results[variant], flush=True)
