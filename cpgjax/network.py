@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from cpgjax import integrate
-from cpgjax.oscillators import MODELS
+from cpgjax.oscillators import MODELS, is_map
 from cpgjax.errors import InputError, ParamsError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
@@ -30,9 +30,17 @@ def _model(model: str):
 
 
 def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase") -> CPGState:
-    """Advance the network by ``dt`` seconds."""
-    derivative = _model(model).derivative
-    return integrate.get(method)(lambda s: derivative(params, s), state, dt)
+    """Advance the network by ``dt`` seconds (the model's Params and State pytrees).
+
+    A map model (Rulkov) advances one iteration of its own rule; ``dt`` then only
+    labels time, and ``method`` must be the default.
+    """
+    m = _model(model)
+    if is_map(m):
+        if method != "euler":
+            raise InputError(f"model '{model}' is a discrete map: it has its own step rule, not integration method '{method}'")
+        return m.step(params, state)
+    return integrate.get(method)(lambda s: m.derivative(params, s), state, dt)
 
 
 def output(state: CPGState, model: str = "phase"):

@@ -1,8 +1,20 @@
-"""Oscillator models, one module each. Each provides ``derivative(params, state)``
-and ``output(state)``; :data:`MODELS` names them for the network step."""
+"""Oscillator and neuron models, one module each, behind one interface.
 
-from cpgjax.oscillators import phase
+Each module provides ``Params`` and ``State`` (NamedTuple pytrees), ``output(state)``
+(joint set-points or the neuron's membrane variable) and either
+``derivative(params, state)`` (an ODE, integrated by :mod:`cpgjax.integrate`) or
+``step(params, state)`` (a discrete map, one iteration per network step).
+:data:`MODELS` names them for :mod:`cpgjax.network`.
+"""
 
-MODELS = {"phase": phase}
+from cpgjax.oscillators import hopf, kuramoto, leaky, matsuoka, phase, rulkov
 
-__all__ = ["MODELS", "phase"]
+MODELS = {"phase": phase, "kuramoto": kuramoto, "hopf": hopf, "matsuoka": matsuoka, "leaky": leaky, "rulkov": rulkov}
+
+
+def is_map(module) -> bool:
+    """True for a discrete map (its own ``step``), False for an ODE (``derivative``)."""
+    return not hasattr(module, "derivative")
+
+
+__all__ = ["MODELS", "is_map", "hopf", "kuramoto", "leaky", "matsuoka", "phase", "rulkov"]

@@ -21,6 +21,8 @@ import jax.numpy as jnp
 
 from cpgjax.params import CPGParams, CPGState
 
+Params, State = CPGParams, CPGState  # the interface's names for this model's pytrees
+
 
 def phase_rate(params: CPGParams, state: CPGState):
     """dphi/dt, (N,). ``diff[i, j] = phi_j - phi_i - phi_bias[i, j]``."""
