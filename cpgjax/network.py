@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import Mapping, NamedTuple, Sequence
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from cpgjax import integrate
-from cpgjax.oscillators import MODELS, is_map
 from cpgjax.errors import InputError, ParamsError
+from cpgjax.oscillators import MODELS, is_map
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
 

@@ -203,8 +203,8 @@ def test_half_centre_locks_in_antiphase_in_escape_and_in_release(x64):
     # while the active one still inhibits it fully; with a high one the active cell
     # falls below threshold and releases it. Both lock at pi.
     _, act, dt = _hc_sweep([_half_centre(ESCAPE), _half_centre(RELEASE)])
-    f_e, lag_e, other_e, _ = _hc_measures(act[0], dt)
-    f_r, lag_r, other_r, _ = _hc_measures(act[1], dt)
+    _, lag_e, other_e, _ = _hc_measures(act[0], dt)
+    _, lag_r, other_r, _ = _hc_measures(act[1], dt)
     assert abs(lag_e - math.pi) < 0.05 and abs(lag_r - math.pi) < 0.05, (lag_e, lag_r)
     assert other_e > 0.9, "escape: B should turn on while A is still fully active"
     assert other_r < 0.2, "release: A should have fallen silent before B turns on"
@@ -232,8 +232,8 @@ def test_asymmetric_inhibition_changes_duty_cycle(x64):
     assert abs(duty[2] - 0.5) < 0.01  # symmetric coupling: half each
 
 
-def _gated_chain(gate):
-    """Half-centre A, B; A -> G through a synapse gated by ``gate``; G -> M (a motor neuron)."""
+def _gated_chain(gate_in, gate_out):
+    """Half-centre A, B; A -> G gated by ``gate_in``; G -> M (a motor neuron) gated by ``gate_out``."""
     hc = _half_centre(ESCAPE)
     n = 4
     w = np.zeros((n, n))
@@ -241,28 +241,117 @@ def _gated_chain(gate):
     w[2, 0] = 3.0  # A excites G
     w[3, 2] = 1.0  # G excites M
     g = np.ones((n, n))
-    g[2, 0] = gate
-    pad = lambda a, *extra: np.concatenate([np.asarray(a), np.asarray(extra, float)])  # noqa: E731
+    g[2, 0], g[3, 2] = gate_in, gate_out
+    pad = lambda a, *extra: np.concatenate([np.asarray(a), np.asarray(extra, float)])
     # G rests below its threshold (I = -1.5 < theta = 0) and fires only when A drives it;
-    # M has no adaptation and a shallow sigmoid: its v follows G's output linearly.
+    # M has no adaptation and no synapses out: its v is a linear filter of its input.
     return leaky.Params(tau=pad(hc.tau, 0.05, 0.05), tau_a=pad(hc.tau_a, 0.5, 0.5), b=pad(hc.b, 0.0, 0.0),
                         I=pad(hc.I, -1.5, 0.0), theta=pad(hc.theta, 0.0, 0.0), k=pad(hc.k, 0.05, 1.0), w=w, gate=g)
 
 
 def test_gating_switches_propagation_and_scales_amplitude(x64):
-    # The seed's gating figure (Klein et al.): the context gate on A -> G decides whether
-    # the half-centre's rhythm reaches M. Fully on it propagates, off it does not, and
-    # in between M's amplitude grows with the gate (the seed's second modulation rule).
-    gates = [0.0, 0.6, 0.7, 0.8, 0.9, 1.0]
-    sets = [_gated_chain(g) for g in gates]
+    # The seed's gating figure (Klein et al.): a context gate on A -> G decides whether
+    # the half-centre's rhythm reaches M: on, it propagates; off, it does not. A gate on
+    # the output G -> M scales M's amplitude (the seed's second modulation rule),
+    # proportionally since M is linear.
+    cases = [(0.0, 1.0), (1.0, 1.0), (1.0, 0.25), (1.0, 0.5), (1.0, 0.75)]
+    sets = [_gated_chain(*c) for c in cases]
     init = leaky.State(v=np.array([1.0, -1.0, -1.5, 0.0]), a=np.zeros(4))
     n, dt = 16000, 1e-3
     traj = _sweep(_stack(sets), _stack([init] * len(sets)), dt, n, "leaky", "rk4")
     v = np.asarray(traj.state.v[:, n // 2:])
     amp_hc = np.ptp(v[:, :, 0], axis=1)
-    amp_m = np.ptp(v[:, :, 3], axis=1)
-    assert np.allclose(amp_hc, amp_hc[0], rtol=1e-6)  # the gate does not touch the rhythm
-    assert amp_m[-1] > 0.5 and amp_m[0] < 1e-6, amp_m  # on: M oscillates; off: M is flat
-    assert np.all(np.diff(amp_m) > 0.01), amp_m
-    # With the gate on, M follows A's rhythm: same number of cycles.
-    assert len(_crossings(v[-1, :, 3], np.mean(v[-1, :, 3]))) == len(_crossings(v[-1, :, 0], np.mean(v[-1, :, 0])))
+    amp_g, amp_m = np.ptp(v[:, :, 2], axis=1), np.ptp(v[:, :, 3], axis=1)
+    assert np.allclose(amp_hc, amp_hc[0], rtol=1e-6)  # the gates do not touch the rhythm
+    assert amp_g[0] < 1e-6 and amp_m[0] < 1e-6, (amp_g, amp_m)  # off: G and M flat
+    assert amp_g[1] > 2.0 and amp_m[1] > 0.5, (amp_g, amp_m)  # on: the rhythm reaches M
+    # With the gate on, M follows A's rhythm: as many cycles.
+    assert len(_crossings(v[1, :, 3], np.mean(v[1, :, 3]))) == len(_crossings(v[1, :, 0], np.mean(v[1, :, 0])))
+    out = np.array([amp_m[2], amp_m[3], amp_m[4], amp_m[1]])  # output gate 0.25, 0.5, 0.75, 1
+    assert np.all(np.diff(out) > 0.05), out
+    assert np.allclose(out / out[-1], [0.25, 0.5, 0.75, 1.0], rtol=1e-3), out
+
+
+# --------------------------------------------------------------------------- Rulkov
+
+# (alpha, sigma) in the regions of Rulkov 2002's first map, mu = 0.001: a stable
+# fixed point (silent), alpha < 4 above the fixed point's stability boundary (tonic
+# spiking), alpha > 4 (chaotic bursting). The exact points are ours.
+RULKOV = {"silent": (4.1, -2.5), "tonic": (3.9, 0.3), "bursting": (4.1, -1.5)}
+
+
+def _rulkov(alpha, sigma):
+    one = np.ones(1)
+    return rulkov.Params(alpha=alpha * one, mu=1e-3 * one, sigma=sigma * one, beta_e=np.float64(0.0), sigma_e=np.float64(0.0),
+                         g=np.zeros((1, 1)), x_rp=np.zeros((1, 1)), x_th=np.float64(0.0))
+
+
+def _classify(x):
+    """silent (no spikes), tonic (no gap longer than 5x the median interval) or bursting
+    (recurring gaps over 20x the median: silent phases between bursts)."""
+    up = _crossings(x, 0.0)
+    if len(up) < 2:
+        return "silent"
+    isi = np.diff(up)
+    gaps = np.sum(isi > 20 * np.median(isi))
+    if np.max(isi) <= 5 * np.median(isi):
+        return "tonic"
+    return "bursting" if gaps >= 3 else "irregular"
+
+
+def test_rulkov_regimes_silent_tonic_bursting(x64):
+    names = list(RULKOV)
+    sets = [_rulkov(*RULKOV[k]) for k in names]
+    init = rulkov.State(x=np.array([-1.0]), y=np.array([-3.0]))
+    n = 40000
+    traj = _sweep(_stack(sets), _stack([init] * len(sets)), 5e-4, n, "rulkov", "euler")
+    x = np.asarray(traj.state.x[:, 10000:, 0])  # after the slow variable's transient
+    assert [_classify(xk) for xk in x] == names
+    # Silent is the fixed point (sigma, sigma - alpha / (1 + sigma^2)), and it is stable:
+    alpha, sigma = RULKOV["silent"]
+    fixed = rulkov.State(x=np.array([sigma]), y=np.array([sigma - alpha / (1 + sigma**2)]))
+    assert np.allclose(x[0, -1], sigma, atol=1e-6)
+    jac = jax.jacobian(lambda v: jnp.concatenate(rulkov.step(sets[0], rulkov.State(v[:1], v[1:]))))(jnp.concatenate(fixed))
+    assert np.max(np.abs(np.linalg.eigvals(np.asarray(jac)))) < 1.0
+    # while the bursting set's fixed point is unstable (nothing to rest on).
+    alpha, sigma = RULKOV["bursting"]
+    fixed = jnp.array([sigma, sigma - alpha / (1 + sigma**2)])
+    jac = jax.jacobian(lambda v: jnp.concatenate(rulkov.step(sets[2], rulkov.State(v[:1], v[1:]))))(fixed)
+    assert np.max(np.abs(np.linalg.eigvals(np.asarray(jac)))) > 1.0
+
+
+# --------------------------------------------------------------------------- Kuramoto
+
+
+def test_kuramoto_is_the_phase_model_at_unit_amplitude(x64):
+    rng = np.random.default_rng(3)
+    n = 4
+    omega, w, bias = rng.uniform(4, 8, n), rng.uniform(0, 1, (n, n)), rng.uniform(-3, 3, (n, n))
+    phi0 = rng.uniform(-3, 3, n)
+    k = network.rollout(kuramoto.Params(omega=omega, w=w, phi=bias), kuramoto.State(phi=phi0), 1e-3, 3000, method="rk4", model="kuramoto")
+    one, z = np.ones(n), np.zeros(n)
+    p = network.rollout(CPGParams(omega=omega, w=w, phi=bias, R=one, X=z, a_r=np.float64(2.0), a_x=np.float64(2.0)),
+                        CPGState(phi=phi0, r=one, dr=z, x=z, dx=z), 1e-3, 3000, method="rk4", model="phase")
+    assert np.allclose(np.asarray(k.state.phi), np.asarray(p.state.phi), atol=1e-12)
+    assert np.allclose(np.asarray(k.theta), np.asarray(p.theta), atol=1e-12)  # sin(phi), as r = 1, x = 0
+
+
+def test_kuramoto_pair_locks_iff_detuning_within_2k(x64):
+    # dphi1 = w1 + K sin(phi2 - phi1), dphi2 = w2 + K sin(phi1 - phi2): psi = phi2 - phi1
+    # obeys dpsi = dw - 2K sin(psi). Locked at arcsin(dw / 2K) iff |dw| <= 2K; outside,
+    # psi slips at the mean rate sqrt(dw^2 - 4 K^2).
+    K = 0.5
+    ratios = [-0.9, 0.3, 0.7, 0.95, 1.1, 1.5]
+    sets = [kuramoto.Params(omega=np.array([5.0, 5.0 + 2 * K * q]), w=np.array([[0, K], [K, 0]]), phi=np.zeros((2, 2))) for q in ratios]
+    init = kuramoto.State(phi=np.array([0.0, 2.0]))
+    dt, n = 2e-2, 10000
+    traj = _sweep(_stack(sets), _stack([init] * len(sets)), dt, n, "kuramoto", "rk4")
+    psi = np.asarray(traj.state.phi[:, :, 1] - traj.state.phi[:, :, 0])
+    for q, ps in zip(ratios, psi):
+        dw = 2 * K * q
+        if abs(q) <= 1:
+            assert abs(np.angle(np.exp(1j * (ps[-1] - math.asin(q))))) < 1e-6 and np.ptp(ps[-2000:]) < 1e-6, (q, ps[-1])
+        else:
+            # Slips by 2 pi per beat period 2 pi / sqrt(dw^2 - 4 K^2).
+            rate = (ps[-1] - ps[n // 2]) / ((n - n // 2) * dt)
+            assert abs(rate - math.sqrt(dw**2 - 4 * K**2)) / math.sqrt(dw**2 - 4 * K**2) < 0.02, (q, rate)

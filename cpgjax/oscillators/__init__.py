@@ -17,4 +17,4 @@ def is_map(module) -> bool:
     return not hasattr(module, "derivative")
 
 
-__all__ = ["MODELS", "is_map", "hopf", "kuramoto", "leaky", "matsuoka", "phase", "rulkov"]
+__all__ = ["MODELS", "hopf", "is_map", "kuramoto", "leaky", "matsuoka", "phase", "rulkov"]

@@ -24,7 +24,6 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 import jax
-import jax.numpy as jnp
 
 
 class Params(NamedTuple):
@@ -44,7 +43,7 @@ class Params(NamedTuple):
     tau: Any
     tau_a: Any
     b: Any
-    I: Any  # noqa: E741 (the input current's usual name)
+    I: Any
     theta: Any
     k: Any
     w: Any
