@@ -139,26 +139,28 @@ def build_schedule(
     n_steps: int,
     switches: Sequence[Switch] = (),
     perturbations: Sequence[Perturbation] = (),
+    state_type: type = CPGState,
 ) -> tuple[CPGParams, Schedule]:
-    """Turn switches and perturbations into stacked params and a :class:`Schedule`."""
+    """Turn switches and perturbations into stacked params and a :class:`Schedule`
+    (``state_type``: the model's State, whose fields a perturbation may name)."""
     switches = sorted(switches, key=lambda s: s.time)
     sets = [base] + [s.params for s in switches]
     stacked = jax.tree.map(lambda *a: np.stack([np.asarray(x, float) for x in a]), *sets)
     index = np.zeros(n_steps, np.int32)
     for i, s in enumerate(switches, start=1):
         index[_step_index(s.time, dt, n_steps, "switch"):] = i
-    kick = {f: np.zeros((n_steps, n)) for f in CPGState._fields}
+    kick = {f: np.zeros((n_steps, n)) for f in state_type._fields}
     for p in perturbations:
         k = _step_index(p.time, dt, n_steps, "perturbation")
         for field, delta in p.delta.items():
             if field not in kick:
-                raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(CPGState._fields)})")
+                raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(state_type._fields)})")
             delta = np.asarray(delta, float)
             if delta.shape != (n,) or not np.all(np.isfinite(delta)):
                 raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers")
             if k < n_steps:
                 kick[field][k] += delta
-    return stacked, Schedule(index=index, kick=CPGState(**kick))
+    return stacked, Schedule(index=index, kick=state_type(**kick))
 
 
 @functools.partial(jax.jit, static_argnames=("n_steps", "method", "model"))
@@ -172,9 +174,13 @@ def simulate(
     switches: Sequence[Switch] = (),
     perturbations: Sequence[Perturbation] = (),
     method: str = "euler",
-    model: str = "phase",
+    model: str | None = None,
 ) -> Trajectory:
-    """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on)."""
+    """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on).
+
+    ``model`` defaults to the one the config names.
+    """
+    model = config.model if model is None else model
     if not np.isfinite(seconds) or seconds <= 0:
         raise ParamsError(f"seconds must be a positive finite number, got {seconds}")
     n_steps = int(round(seconds / config.T))
@@ -182,7 +188,7 @@ def simulate(
         raise ParamsError(f"seconds = {seconds:g} is shorter than one step (T = {config.T:g} s)")
     integrate.get(method)
     _model(model)
-    stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations)
+    stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations, type(config.init))
     traj = _rollout_jit(stacked, config.init, config.T, n_steps, schedule, method, model)
     # Time on the host in float64, so that a float32 run still labels samples exactly.
     return jax.tree.map(np.asarray, traj)._replace(t=np.arange(n_steps + 1) * config.T)

@@ -35,7 +35,7 @@ FORMAT = "cpgjax.params/1"
 
 # Keys a params file may hold; anything else is a typo worth reporting.
 _REQUIRED = ("format", "joints", "omega", "w", "phi", "R", "X", "a_r", "a_x", "T", "init")
-_OPTIONAL = ("name", "meta")
+_OPTIONAL = ("name", "meta", "model")  # "model" absent or "phase": this module's fields
 _INIT_KEYS = ("phi", "r", "dr", "x", "dx")
 
 # Sanity bounds: a params file outside these is almost certainly a unit mistake
@@ -88,6 +88,8 @@ class CPGConfig:
       T: integration step, s.
       name: optional label (a gait name).
       meta: optional free-form provenance (for example what an optimiser found).
+      model: the oscillator model (:data:`cpgjax.oscillators.MODELS`); for any but
+        ``"phase"``, params and init are that model's pytrees (:mod:`cpgjax.modelfile`).
     """
 
     joints: tuple[str, ...]
@@ -96,6 +98,7 @@ class CPGConfig:
     T: float
     name: str | None = None
     meta: dict | None = None
+    model: str = "phase"
 
     @property
     def n(self) -> int:
@@ -145,6 +148,10 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
     Raises:
       ParamsError: naming the first field that is wrong.
     """
+    if config.model != "phase":
+        from cpgjax import modelfile
+
+        return modelfile.validate(config, source)
     joints = tuple(config.joints)
     if not joints:
         raise ParamsError(f"{source}: field 'joints' must list at least one joint")
@@ -185,6 +192,10 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
 
 def to_dict(config: CPGConfig) -> dict:
     """The params-file form of a config (JSON-ready, plain lists and floats)."""
+    if config.model != "phase":
+        from cpgjax import modelfile
+
+        return modelfile.to_dict(config)
     p, s = config.params, config.init
     out: dict[str, Any] = {"format": FORMAT}
     if config.name is not None:
@@ -215,6 +226,10 @@ def from_dict(data: Any, source: str = "params") -> CPGConfig:
     """
     if not isinstance(data, dict):
         raise ParamsError(f"{source}: expected a JSON object at the top level")
+    if data.get("model", "phase") != "phase":
+        from cpgjax import modelfile
+
+        return modelfile.from_dict(data, source)
     fmt = data.get("format")
     if fmt != FORMAT:
         raise ParamsError(f"{source}: field 'format' must be \"{FORMAT}\", got {_short(fmt)}")

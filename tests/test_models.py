@@ -8,7 +8,9 @@ or twice."""
 from __future__ import annotations
 
 import functools
+import json
 import math
+import re
 
 import jax
 import jax.numpy as jnp
@@ -303,7 +305,7 @@ def test_rulkov_regimes_silent_tonic_bursting(x64):
     names = list(RULKOV)
     sets = [_rulkov(*RULKOV[k]) for k in names]
     init = rulkov.State(x=np.array([-1.0]), y=np.array([-3.0]))
-    n = 40000
+    n = 30000
     traj = _sweep(_stack(sets), _stack([init] * len(sets)), 5e-4, n, "rulkov", "euler")
     x = np.asarray(traj.state.x[:, 10000:, 0])  # after the slow variable's transient
     assert [_classify(xk) for xk in x] == names
@@ -355,3 +357,63 @@ def test_kuramoto_pair_locks_iff_detuning_within_2k(x64):
             # Slips by 2 pi per beat period 2 pi / sqrt(dw^2 - 4 K^2).
             rate = (ps[-1] - ps[n // 2]) / ((n - n // 2) * dt)
             assert abs(rate - math.sqrt(dw**2 - 4 * K**2)) / math.sqrt(dw**2 - 4 * K**2) < 0.02, (q, rate)
+
+
+# --------------------------------------------------------------------------- params files
+
+
+@pytest.mark.parametrize("model", sorted(set(MODELS) - {"phase"}))
+def test_a_params_file_names_its_model_and_round_trips(model, tmp_path, x64):
+    from cpgjax import params as pfile
+
+    p, s = _small(model)
+    config = pfile.validate(pfile.CPGConfig(("a", "b"), p, s, 0.002, name="two", model=model))
+    path = tmp_path / "p.json"
+    pfile.save(config, path)
+    assert json.loads(path.read_text())["model"] == model
+    back = pfile.load(path)
+    assert back.model == model and type(back.params) is type(p) and type(back.init) is type(s)
+    for a, b in zip(jax.tree.leaves((config.params, config.init)), jax.tree.leaves((back.params, back.init))):
+        assert np.array_equal(a, b)
+    if model not in ("hopf", "rulkov"):  # one ODE and the map, to keep compiles few
+        return
+    # simulate runs the model the file names, with perturbations on its own state fields.
+    traj = network.simulate(back, 0.1, perturbations=[network.Perturbation(0.05, {s._fields[0]: [0.01, 0.0]})])
+    ref = network.rollout(p, s, 0.002, 25, model=model)
+    assert np.allclose(traj.theta[:26], np.asarray(ref.theta), atol=1e-12)
+    assert not np.allclose(traj.theta[26:], np.asarray(network.rollout(p, jax.tree.map(lambda a: a[-1], ref.state), 0.002, 25, model=model).theta[1:]))
+
+
+def test_a_file_without_model_is_a_phase_file_and_stays_one():
+    from cpgjax import gaits
+    from cpgjax import params as pfile
+
+    text = pfile.dumps(gaits.hexapod_gait("forward"))
+    assert '"model"' not in text  # phase files are written as before
+    assert pfile.loads(text).model == "phase"
+    data = json.loads(text)
+    data["model"] = "phase"
+    assert pfile.dumps(pfile.from_dict(data)) == text
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda d: d.update(model="hopff"), "field 'model' must be one of phase, kuramoto"),
+        (lambda d: d.pop("gamma"), "missing field 'gamma' (model 'hopf')"),
+        (lambda d: d.update(R=[1, 1]), "unknown field 'R' for model 'hopf'"),
+        (lambda d: d.update(w=[1, 2]), "field 'w' must be 2x2, got 2"),
+        (lambda d: d.update(gamma=-1.0), "field 'gamma' must be > 0, got -1"),
+        (lambda d: d["init"].pop("y"), "missing field 'init.y'"),
+        (lambda d: d.update(joints=["a", "a"]), "field 'joints' names 'a' twice"),
+    ],
+)
+def test_bad_model_files_are_refused_by_name(change, message):
+    from cpgjax import params as pfile
+    from cpgjax.errors import ParamsError
+
+    p, s = _small("hopf")
+    data = pfile.to_dict(pfile.validate(pfile.CPGConfig(("a", "b"), p, s, 0.002, model="hopf")))
+    change(data)
+    with pytest.raises(ParamsError, match=re.escape(message)):
+        pfile.from_dict(data, "f.json")

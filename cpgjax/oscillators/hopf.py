@@ -39,6 +39,11 @@ class Params(NamedTuple):
     phi: Any
 
 
+# Shape of each Params field for N units ("n": (N,), "nn": (N, N), "": scalar), for params files.
+PARAM_SHAPES = {"mu": "n", "omega": "n", "gamma": "", "w": "nn", "phi": "nn"}
+POSITIVE = ("gamma",)  # fields that must be > 0 (time constants, rates)
+
+
 class State(NamedTuple):
     """The oscillator's Cartesian state, each (N,), rad."""
 

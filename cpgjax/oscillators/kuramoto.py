@@ -31,6 +31,11 @@ class Params(NamedTuple):
     phi: Any
 
 
+# Shape of each Params field for N units ("n": (N,), "nn": (N, N), "": scalar), for params files.
+PARAM_SHAPES = {"omega": "n", "w": "nn", "phi": "nn"}
+POSITIVE = ()  # fields that must be > 0 (time constants, rates)
+
+
 class State(NamedTuple):
     phi: Any  # (N,) phases, rad
 

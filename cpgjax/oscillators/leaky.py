@@ -50,6 +50,11 @@ class Params(NamedTuple):
     gate: Any
 
 
+# Shape of each Params field for N units ("n": (N,), "nn": (N, N), "": scalar), for params files.
+PARAM_SHAPES = {"tau": "n", "tau_a": "n", "b": "n", "I": "n", "theta": "n", "k": "n", "w": "nn", "gate": "nn"}
+POSITIVE = ("tau", "tau_a", "k")  # fields that must be > 0 (time constants, rates)
+
+
 class State(NamedTuple):
     """Membrane (v) and adaptation (a) states, each (N,)."""
 

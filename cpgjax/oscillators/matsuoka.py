@@ -46,6 +46,11 @@ class Params(NamedTuple):
     c: Any
 
 
+# Shape of each Params field for N units ("n": (N,), "nn": (N, N), "": scalar), for params files.
+PARAM_SHAPES = {"tau": "n", "tau_a": "n", "beta": "n", "w_inh": "n", "s": "n", "c": "nn"}
+POSITIVE = ("tau", "tau_a")  # fields that must be > 0 (time constants, rates)
+
+
 class State(NamedTuple):
     """Membrane (u) and adaptation (v) states of neurons 1 and 2, each (N,)."""
 

@@ -50,6 +50,11 @@ class Params(NamedTuple):
     x_th: Any
 
 
+# Shape of each Params field for N units ("n": (N,), "nn": (N, N), "": scalar), for params files.
+PARAM_SHAPES = {"alpha": "n", "mu": "n", "sigma": "n", "beta_e": "", "sigma_e": "", "g": "nn", "x_rp": "nn", "x_th": ""}
+POSITIVE = ("mu",)  # fields that must be > 0 (time constants, rates)
+
+
 class State(NamedTuple):
     """Fast (x) and slow (y) variables, each (N,)."""
 
