@@ -313,12 +313,13 @@ def test_rulkov_regimes_silent_tonic_bursting(x64):
     alpha, sigma = RULKOV["silent"]
     fixed = rulkov.State(x=np.array([sigma]), y=np.array([sigma - alpha / (1 + sigma**2)]))
     assert np.allclose(x[0, -1], sigma, atol=1e-6)
-    jac = jax.jacobian(lambda v: jnp.concatenate(rulkov.step(sets[0], rulkov.State(v[:1], v[1:]))))(jnp.concatenate(fixed))
+    jacobian = jax.jit(jax.jacobian(lambda v, p: jnp.concatenate(rulkov.step(p, rulkov.State(v[:1], v[1:])))))
+    jac = jacobian(jnp.concatenate(fixed), sets[0])
     assert np.max(np.abs(np.linalg.eigvals(np.asarray(jac)))) < 1.0
     # while the bursting set's fixed point is unstable (nothing to rest on).
     alpha, sigma = RULKOV["bursting"]
     fixed = jnp.array([sigma, sigma - alpha / (1 + sigma**2)])
-    jac = jax.jacobian(lambda v: jnp.concatenate(rulkov.step(sets[2], rulkov.State(v[:1], v[1:]))))(fixed)
+    jac = jacobian(fixed, sets[2])
     assert np.max(np.abs(np.linalg.eigvals(np.asarray(jac)))) > 1.0
 
 
