@@ -48,6 +48,8 @@ def plot_cpg(path: str | Path, config: CPGConfig, traj: Trajectory, events: Sequ
       focus: index of the oscillator whose phase, amplitude and offset are shown
         (the seed shows the middle joint).
     """
+    if getattr(config, "model", "phase") != "phase":
+        return _plot_model(path, config, traj, events, focus)
     fig, (ax1, ax2, ax3) = subplots(3, 1, figsize=(10, 7), sharex=True, height_ratios=[2, 1, 1])
     for i, name in enumerate(config.joints):
         ax1.plot(traj.t, np.degrees(traj.theta[:, i]), label=name)
@@ -66,6 +68,28 @@ def plot_cpg(path: str | Path, config: CPGConfig, traj: Trajectory, events: Sequ
     ax3.set_xlabel("time t (s)")
     ax3.legend(loc="upper right")
     for ax in (ax1, ax2, ax3):
+        for t in events:
+            ax.axvline(t, color="k", ls="--", lw=0.8)
+        ax.grid(alpha=0.3)
+    save_figure(fig, path)
+
+
+def _plot_model(path, config: CPGConfig, traj: Trajectory, events, focus: int) -> None:
+    """Any other model: its outputs on top, every state variable of one unit below, in the
+    model's own units (rad for hopf and kuramoto; dimensionless for the neuron models)."""
+    fig, (ax1, ax2) = subplots(2, 1, figsize=(10, 6), sharex=True, height_ratios=[2, 1])
+    for i, name in enumerate(config.joints):
+        ax1.plot(traj.t, traj.theta[:, i], label=name)
+    ax1.set_ylabel(f"output ({config.model})")
+    ax1.legend(loc="upper right", ncol=len(config.joints))
+    ax1.set_title(f"{config.name or 'CPG'}: {config.model} model output")
+    name = config.joints[focus]
+    for field, values in zip(traj.state._fields, traj.state):
+        ax2.plot(traj.t, values[:, focus], lw=0.8, label=f"{field} ({name})")
+    ax2.set_ylabel("state")
+    ax2.set_xlabel("time t (s)")
+    ax2.legend(loc="upper right")
+    for ax in (ax1, ax2):
         for t in events:
             ax.axvline(t, color="k", ls="--", lw=0.8)
         ax.grid(alpha=0.3)

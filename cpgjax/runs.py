@@ -44,9 +44,18 @@ class Run:
     name: str = ""
 
 
-def from_trajectory(joints: Sequence[str], traj, name: str = "") -> Run:
-    """A CPG-only run from a :class:`cpgjax.network.Trajectory`."""
-    return Run(tuple(joints), np.asarray(traj.t), np.asarray(traj.theta), np.asarray(traj.state.phi), name=name)
+def from_trajectory(joints: Sequence[str], traj, name: str = "", model: str = "phase") -> Run:
+    """A CPG-only run from a :class:`cpgjax.network.Trajectory` of ``model``.
+
+    Raises:
+      InputError: the model has no phase variable (a run holds phases).
+    """
+    from cpgjax.oscillators import MODELS
+
+    phase = getattr(MODELS.get(model), "phase", None)
+    if phase is None:
+        raise InputError(f"model '{model}' has no phase variable, which a run file holds; write a CSV instead")
+    return Run(tuple(joints), np.asarray(traj.t), np.asarray(traj.theta), np.asarray(phase(traj.state)), name=name)
 
 
 def save(run: Run, path: str | Path) -> None:

@@ -418,3 +418,24 @@ def test_bad_model_files_are_refused_by_name(change, message):
     change(data)
     with pytest.raises(ParamsError, match=re.escape(message)):
         pfile.from_dict(data, "f.json")
+
+
+def test_cli_simulates_a_model_file_and_refuses_what_it_cannot_hold(tmp_path, capsys):
+    from cpgjax import params as pfile
+    from cpgjax.cli import main
+
+    p, s = _small("hopf")
+    path = tmp_path / "hopf.json"
+    pfile.save(pfile.CPGConfig(("a", "b"), p, s, 0.002, model="hopf"), path)
+    csv, png, run = tmp_path / "h.csv", tmp_path / "h.png", tmp_path / "h.npz"
+    assert main(["simulate", "--params", str(path), "--seconds", "0.2", "--csv", str(csv), "--plot", str(png), "--save", str(run)]) == 0
+    assert csv.read_text().splitlines()[0] == "t,a,b" and png.stat().st_size > 0 and run.stat().st_size > 0
+    p, s = _small("leaky")
+    leaky_path = tmp_path / "leaky.json"
+    pfile.save(pfile.CPGConfig(("a", "b"), p, s, 0.002, model="leaky"), leaky_path)
+    capsys.readouterr()
+    assert main(["simulate", "--params", str(leaky_path), "--seconds", "0.2", "--save", str(tmp_path / "l.npz")]) == 2
+    assert "model 'leaky' has no phase variable" in capsys.readouterr().err
+    assert not (tmp_path / "l.npz").exists()
+    assert main(["simulate", "--params", str(path), "--seconds", "0.2", "--switch", f"0.1={leaky_path}"]) == 2
+    assert "model 'leaky' differs from 'hopf'" in capsys.readouterr().err

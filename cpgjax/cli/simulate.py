@@ -61,6 +61,8 @@ def run(args) -> int:
         other = gaits.hexapod_gait(what) if what in gaits.GAITS else params.load(what)
         if other.joints != config.joints:
             raise InputError(f"--switch {what}: joints {list(other.joints)} differ from {list(config.joints)}")
+        if other.model != config.model:
+            raise InputError(f"--switch {what}: model '{other.model}' differs from '{config.model}'")
         switches.append(network.Switch(t, other.params))
     perturbations = [network.Perturbation(*_perturb(text)) for text in args.perturb]
     traj = network.simulate(config, args.seconds, switches, perturbations, method=args.method)
@@ -75,7 +77,7 @@ def run(args) -> int:
     if args.save:
         from cpgjax import runs
 
-        runs.save(runs.from_trajectory(config.joints, traj, config.name or ""), args.save)
+        runs.save(runs.from_trajectory(config.joints, traj, config.name or "", config.model), args.save)
     if not (args.csv or args.plot or args.save):
         final = {j: float(v) for j, v in zip(config.joints, traj.theta[-1])}
         args.stdout.write(json.dumps({"seconds": float(traj.t[-1]), "final_theta_rad": final}) + "\n")

@@ -64,3 +64,8 @@ def derivative(params: Params, state: State) -> State:
 def output(state: State):
     """Joint set-points, rad."""
     return state.x
+
+
+def phase(state):
+    """The oscillators' phases, rad (for run files and phase plots)."""
+    return jnp.arctan2(state.y, state.x)

@@ -48,3 +48,8 @@ def derivative(params: Params, state: State) -> State:
 def output(state: State):
     """Unit-amplitude set-points sin(phi), rad."""
     return jnp.sin(state.phi)
+
+
+def phase(state):
+    """The oscillators' phases, rad (for run files and phase plots)."""
+    return state.phi

@@ -40,3 +40,8 @@ def derivative(params: CPGParams, state: CPGState) -> CPGState:
 def output(state: CPGState):
     """Joint set-points theta_i, rad."""
     return state.x + state.r * jnp.sin(state.phi)
+
+
+def phase(state):
+    """The oscillators' phases, rad (for run files and phase plots)."""
+    return state.phi
