@@ -283,9 +283,12 @@ def start_config(job: Job) -> CPGConfig:
     if not path.exists():
         raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.GAITS)}) nor a file")
     try:
-        return params_mod.load(path)
+        config = params_mod.load(path)
     except InputError as err:
         raise JobError(f"{job.source}: key 'start': {err}") from None
+    if config.model != "phase":
+        raise JobError(f"{job.source}: key 'start': {path} is for model '{config.model}'; jobs tune the phase model only")
+    return config
 
 
 def _entry_index(field: str, entry: str, joints: tuple[str, ...], key: str, source: str) -> tuple[tuple[int, ...], float]:

@@ -110,7 +110,11 @@ class Robot:
         return self.gait_fn(name)
 
     def check_config(self, config: CPGConfig) -> None:
-        """A params file must name this robot's oscillators in this order."""
+        """A params file must name this robot's oscillators in this order, for the phase
+        model (the MJX rollout runs that one only, for now)."""
+        model = getattr(config, "model", "phase")
+        if model != "phase":
+            raise InputError(f"params file is for model '{model}': the robot simulation runs the phase model only")
         if tuple(config.joints) != self.oscillators:
             raise InputError(
                 f"params joints {list(config.joints)} do not match robot '{self.name}' oscillators {list(self.oscillators)}"

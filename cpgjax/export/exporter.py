@@ -123,8 +123,10 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
         raise ExportError("export needs one name per params file")
     if len(configs) > 255:
         raise ExportError(f"{len(configs)} gaits: the firmware numbers gaits with uint8_t (at most 255)")
-    for name in names:
+    for c, name in zip(configs, names):
         _c.check_identifier(name, "gait name")
+        if c.model != "phase":
+            raise ExportError(f"gait '{name}' is for model '{c.model}': the firmware runs the phase model only")
     _c.check_unique(list(names), "gait name")
     out = [validate(c, f"gait '{name}'") for c, name in zip(configs, names)]
     first = out[0]
