@@ -274,6 +274,36 @@ def test_gating_switches_propagation_and_scales_amplitude(x64):
     assert np.allclose(out / out[-1], [0.25, 0.5, 0.75, 1.0], rtol=1e-3), out
 
 
+def _context_network(context_on: bool):
+    """The seed's gating figure (Klein et al.): oscillating C (half-centre neuron A) drives
+    G1 and G2; the context neuron Co excites G1 and inhibits G2. Neurons: A, B, Co, G1, G2."""
+    hc = _half_centre(ESCAPE)
+    n = 5
+    w = np.zeros((n, n))
+    w[:2, :2] = hc.w
+    w[3, 0] = w[4, 0] = 2.0  # C -> G1, C -> G2
+    w[3, 2], w[4, 2] = 2.0, -3.0  # Co excites G1, inhibits G2
+    pad = lambda a, *extra: np.concatenate([np.asarray(a), np.asarray(extra, float)])  # noqa: E731
+    # G1 rests too low to follow C alone (v in [-2.5, -0.5] < theta = 0); G2 follows it
+    # (v in [-1, 1]) unless Co pushes it down. Co is tonic: on (I = 1) or silent (I = -1).
+    return leaky.Params(tau=pad(hc.tau, 0.05, 0.05, 0.05), tau_a=pad(hc.tau_a, 0.5, 0.5, 0.5), b=pad(hc.b, 0, 0, 0),
+                        I=pad(hc.I, 1.0 if context_on else -1.0, -2.5, -1.0), theta=pad(hc.theta, 0, 0, 0),
+                        k=pad(hc.k, 0.05, 0.05, 0.05), w=w, gate=np.ones((n, n)))
+
+
+def test_context_neuron_routes_the_rhythm_as_in_the_seeds_gating_figure(x64):
+    # "Only G2 can conduct when Co is silent. When Co becomes active, it excites G1
+    # (allowing it to conduct) and inhibits G2."
+    sets = [_context_network(False), _context_network(True)]
+    init = leaky.State(v=np.array([1.0, -1.0, 0.0, -2.0, -1.0]), a=np.zeros(5))
+    n = 12000
+    traj = _sweep(_stack(sets), _stack([init] * 2), 1e-3, n, "leaky", "rk4")
+    swing = [np.ptp(np.asarray(leaky.activity(p, v[n // 2:])), axis=0) for p, v in zip(sets, np.asarray(traj.state.v))]
+    off, on = swing
+    assert off[4] > 0.9 and off[3] < 0.01, off  # Co silent: G2 conducts, G1 does not
+    assert on[3] > 0.9 and on[4] < 0.01, on  # Co active: G1 conducts, G2 does not
+
+
 # --------------------------------------------------------------------------- Rulkov
 
 # (alpha, sigma) in the regions of Rulkov 2002's first map, mu = 0.001: a stable
