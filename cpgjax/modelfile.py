@@ -54,13 +54,15 @@ def _joints(joints, source: str) -> tuple[str, ...]:
 
 def validate(config, source: str = "params"):
     """Check a non-phase config's joints, shapes, finiteness and signs; float64 copies."""
-    from cpgjax.params import MAX_T, CPGConfig, _array, _check_range
+    from cpgjax.params import MAX_STATE, MAX_T, CPGConfig, _array, _check_range
 
     m = _module(config.model, source)
     joints = _joints(config.joints, source)
     n = len(joints)
     params = m.Params(**{f: _array(getattr(config.params, f), f, _shape(code, n), source) for f, code in m.PARAM_SHAPES.items()})
     init = m.State(*(_array(getattr(config.init, f), f"init.{f}", (n,), source) for f in m.State._fields))
+    for f, arr in zip(m.State._fields, init):
+        _check_range(arr, f"init.{f}", -MAX_STATE, MAX_STATE, source, "(the model's units)")
     for f in m.POSITIVE:
         arr = getattr(params, f)
         if np.any(arr <= 0):

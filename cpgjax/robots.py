@@ -182,7 +182,7 @@ def resolve(m: mujoco.MjModel, jm: JointMap, source: str) -> Resolved:
 
     Raises:
       ModelError: the model has no such actuator (the message lists those it has), or
-        the actuator does not drive a joint.
+        the actuator does not drive a hinge joint.
     """
     import mujoco
 
@@ -195,6 +195,10 @@ def resolve(m: mujoco.MjModel, jm: JointMap, source: str) -> Resolved:
     if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
         raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
     j = int(m.actuator_trnid[a, 0])
+    if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+        kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"#{j}"
+        raise ModelError(f"{source}: actuator '{jm.actuator}' drives {kind} joint '{name}'; an oscillator sets a hinge's angle (rad)")
     lo, hi = (float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1])) if m.jnt_limited[j] else (-math.inf, math.inf)
     if m.actuator_ctrllimited[a]:
         lo, hi = max(lo, float(m.actuator_ctrlrange[a, 0])), min(hi, float(m.actuator_ctrlrange[a, 1]))

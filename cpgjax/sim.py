@@ -48,6 +48,7 @@ from cpgjax.robots import Robot
 # of the way to the lock a params set asks for; phi then shapes the gait it tests.
 DEFAULT_WARMUP = 10.0
 DEFAULT_STARTS = 16
+MAX_STARTS = 65536  # starts of one evaluation, a vmap batch: more is a typo, not a protocol
 DEFAULT_T = 0.01  # s, the seed's CPG step
 
 
@@ -119,7 +120,7 @@ class Plant:
 def _whole_steps(seconds: float, T: float, what: str) -> int:
     if not math.isfinite(seconds) or seconds < 0:
         raise InputError(f"{what} must be a finite number of seconds >= 0, got {seconds}")
-    n = int(round(seconds / T))
+    n = network.check_steps(seconds, T, what)
     if abs(n * T - seconds) > 1e-9 * max(1.0, seconds):
         raise InputError(f"{what} = {seconds:g} s is not a whole number of CPG steps (T = {T:g} s)")
     return n
@@ -408,7 +409,9 @@ def phase_shifts(seed: int, n_starts: int, dtype=jnp.float32):
     """The cycle phase each start begins at, rad: stratified over [0, 2 pi) (one in each
     of n_starts equal bins, jittered within it by ``seed``), so the mean over starts of
     a periodic function of the start phase is close to its cycle average."""
-    u = jax.random.uniform(jax.random.PRNGKey(seed), (n_starts,), dtype)
+    if not 1 <= n_starts <= MAX_STARTS:
+        raise InputError(f"n_starts must be from 1 to {MAX_STARTS}, got {n_starts}")
+    u = jax.random.uniform(jax.random.PRNGKey(network.check_seed(seed)), (n_starts,), dtype)
     return (jnp.arange(n_starts, dtype=dtype) + u) * (2 * jnp.pi / n_starts)
 
 

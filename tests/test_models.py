@@ -436,6 +436,8 @@ def test_a_file_without_model_is_a_phase_file_and_stays_one():
         (lambda d: d.update(w=[1, 2]), "field 'w' must be 2x2, got 2"),
         (lambda d: d.update(gamma=-1.0), "field 'gamma' must be > 0, got -1"),
         (lambda d: d["init"].pop("y"), "missing field 'init.y'"),
+        (lambda d: d["init"].update(x=[1e4, 0]), "field 'init.x' = 10000 is outside [-1000, 1000]"),
+        (lambda d: d.update(mu=["1", 1]), "field 'mu' must be numbers"),
         (lambda d: d.update(joints=["a", "a"]), "field 'joints' names 'a' twice"),
     ],
 )
