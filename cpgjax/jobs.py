@@ -18,16 +18,21 @@ import tomllib
 from pathlib import Path
 from typing import Callable
 
-from cpgjax import gaits, params as params_mod
-from cpgjax.network import MAX_SEED, check_seed
+from cpgjax import drive as drive_mod
+from cpgjax import gaits
+from cpgjax import params as params_mod
 from cpgjax.errors import InputError, JobError
 from cpgjax.errors import short_repr as _short
+from cpgjax.network import MAX_SEED, check_seed
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
-METHODS = ("gradient", "cmaes", "random")
-_VECTOR = ("omega", "R", "X")
+# Methods that run as they are named; "auto" picks one of them (cpgjax.optim.auto).
+METHODS = ("gradient", "cmaes", "random", "hybrid", "sep_cmaes")
+CHOICES = (*METHODS, "auto")
+_DRIVE_VECTOR = ("d_lo", "d_hi", "omega_hi", "R_hi", "X_hi", "off_lo", "off_hi")  # drive maps (cpgjax.drive)
+_VECTOR = ("omega", "R", "X") + _DRIVE_VECTOR
 _MATRIX = ("w", "phi")
-_SCALAR = ("a_r", "a_x")
+_SCALAR = ("a_r", "a_x", "width")
 # What a params file accepts, so that any point of the box is a valid best.json.
 _LIMITS = {
     "omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA),
@@ -37,6 +42,14 @@ _LIMITS = {
     "a_x": (1e-6, 1e3),
     "w": (-params_mod.MAX_COUPLING, params_mod.MAX_COUPLING),
     "phi": (-params_mod.MAX_COUPLING, params_mod.MAX_COUPLING),
+    "d_lo": (-drive_mod.MAX_DRIVE, drive_mod.MAX_DRIVE),
+    "d_hi": (-drive_mod.MAX_DRIVE, drive_mod.MAX_DRIVE),
+    "omega_hi": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA),
+    "R_hi": (0.0, params_mod.MAX_ANGLE),
+    "X_hi": (-params_mod.MAX_ANGLE, params_mod.MAX_ANGLE),
+    "off_lo": (0.0, 1.0),
+    "off_hi": (0.0, 1.0),
+    "width": (0.0, drive_mod.MAX_DRIVE),
 }
 
 _TOP = {
@@ -57,6 +70,9 @@ _TOP = {
     "gradient": dict,
     "cmaes": dict,
     "random": dict,
+    "hybrid": dict,
+    "sep_cmaes": dict,
+    "early_stop": dict,
     "vary": list,
 }
 _REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
@@ -77,10 +93,14 @@ _GRADIENT = {
     "population": int,
 }
 _CMAES = {"sigma": float, "constrain": str, "population": int}
+# The hybrid's gradient phase takes [gradient]'s optimiser, schedule shape and clip; its
+# own table sets what differs (it always searches the unit box, see cpgjax.optim.hybrid).
+_HYBRID = {"population": int, "sigma": float, "switch_fraction": float, "learning_rate": float}
+_EARLY_STOP = {"patience": int, "tolerance": float}
 # How each method keeps bounds by default (measured on the hexapod, docs/optimize.md):
 # projected gradient steps reach optima on a bound the sigmoid only nears; CMA-ES
 # stalls on the clipped faces of the box and does well through the sigmoid.
-CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam"}
+CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam", "sep_cmaes": "reparam"}
 _RANDOM: dict[str, type] = {"population": int}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
 
@@ -159,9 +179,9 @@ def _vary(items: list, source: str) -> tuple[VarySpec, ...]:
             raise JobError(f"{source}: key '{key}' must be a table ([[vary]])")
         _check_table(item, _VARY, source, f"{key}.")
         if "param" not in item:
-            raise JobError(f"{source}: missing key '{key}.param' (one of {', '.join(CPGParams._fields)})")
-        if item["param"] not in CPGParams._fields:
-            raise JobError(f"{source}: key '{key}.param' = '{item['param']}' is not one of {', '.join(CPGParams._fields)}")
+            raise JobError(f"{source}: missing key '{key}.param' (one of {', '.join(params_mod.NAMES)})")
+        if item["param"] not in params_mod.NAMES:
+            raise JobError(f"{source}: key '{key}.param' = '{item['param']}' is not one of {', '.join(params_mod.NAMES)}")
         if "bounds" not in item:
             raise JobError(f"{source}: missing key '{key}.bounds' ([low, high])")
         b = item["bounds"]
@@ -202,9 +222,12 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     _check_table(grad, _GRADIENT, source, "gradient.")
     _check_table(raw.get("cmaes", {}), _CMAES, source, "cmaes.")
     _check_table(raw.get("random", {}), _RANDOM, source, "random.")
+    _check_table(raw.get("sep_cmaes", {}), _CMAES, source, "sep_cmaes.")
+    _check_hybrid(raw.get("hybrid", {}), source)
+    early_stop(raw, source)
     method = raw.get("method", "gradient")
-    if method not in METHODS:
-        raise JobError(f"{source}: key 'method' = '{method}' is not one of {', '.join(METHODS)}")
+    if method not in CHOICES:
+        raise JobError(f"{source}: key 'method' = '{method}' is not one of {', '.join(CHOICES)}")
     if raw["horizon"] > MAX_HORIZON:
         raise JobError(f"{source}: key 'horizon' = {raw['horizon']:g} s is more than {MAX_HORIZON:g} s of simulated time per evaluation")
     for table in ("", *METHODS):
@@ -251,8 +274,9 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         raise JobError(f"{source}: key 'gradient.optimizer' = '{grad['optimizer']}' is not one of {', '.join(OPTIMIZERS)}")
     if grad.get("schedule", "cosine") not in SCHEDULES:
         raise JobError(f"{source}: key 'gradient.schedule' = '{grad['schedule']}' is not one of {', '.join(SCHEDULES)}")
-    if "sigma" in job.cmaes:
-        _positive(job.cmaes["sigma"], "cmaes.sigma", source)
+    for table in ("cmaes", "sep_cmaes"):
+        if "sigma" in raw.get(table, {}):
+            _positive(raw[table]["sigma"], f"{table}.sigma", source)
     for table in METHODS:
         if "population" in raw.get(table, {}):
             _positive(raw[table]["population"], f"{table}.population", source)
@@ -262,12 +286,42 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     return job
 
 
+def _check_hybrid(table: dict, source: str) -> None:
+    _check_table(table, _HYBRID, source, "hybrid.")
+    for key in ("sigma", "learning_rate"):
+        if key in table:
+            _positive(table[key], f"hybrid.{key}", source)
+    frac = table.get("switch_fraction", 0.5)
+    if not 0 < frac < 1:
+        raise JobError(f"{source}: key 'hybrid.switch_fraction' must be between 0 and 1 (the share of the budget CMA-ES gets), got {frac}")
+
+
+def early_stop(raw: dict, source: str = "job"):
+    """The job's ``[early_stop]`` rule (cpgjax.optim.stopping.EarlyStop), None if it has none."""
+    from cpgjax.optim.stopping import EarlyStop
+
+    table = raw.get("early_stop")
+    if table is None:
+        return None
+    _check_table(table, _EARLY_STOP, source, "early_stop.")
+    if "patience" not in table:
+        raise JobError(f"{source}: missing key 'early_stop.patience' (iterations without improvement before the run stops)")
+    patience = _positive(table["patience"], "early_stop.patience", source)
+    tolerance = float(table.get("tolerance", 0.0))
+    if tolerance < 0:
+        raise JobError(f"{source}: key 'early_stop.tolerance' must be >= 0 (in the objective's units), got {tolerance:g}")
+    return EarlyStop(patience, tolerance)
+
+
 def override(job: Job, *, population: int | None = None, sim_steps: int | None = None,
-             seed: int | None = None) -> Job:
+             seed: int | None = None, early_stop: bool | None = None) -> Job:
     """The job with its population (every method's: a method table's own population
-    goes), budget in simulator steps or seed replaced, validated again. The changes
-    are in ``job.raw``, so they reach job.json and the resume fingerprint."""
+    goes), budget in simulator steps or seed replaced, or (``early_stop=False``) its
+    ``[early_stop]`` removed (benchmarks compare fixed budgets), validated again. The
+    changes are in ``job.raw``, so they reach job.json and the resume fingerprint."""
     raw = dict(job.raw)
+    if early_stop is False:
+        raw.pop("early_stop", None)
     if population is not None:
         raw["population"] = population
         for table in METHODS:
@@ -333,13 +387,17 @@ def for_method(job: Job, method: str | None = None) -> Job:
     """The job as ``method`` (default the job's own) runs it: that method's table may set
     its own ``population`` (each method tuned separately, docs/optimize.md)."""
     method = job.method if method is None else method
-    table = {"gradient": job.gradient, "cmaes": job.cmaes, "random": job.raw.get("random", {})}[method]
+    table = job.raw.get(method, {}) if method in METHODS else {}
     return dataclasses.replace(job, method=method, population=table.get("population", job.population))
 
 
 def constrain(job: Job) -> str:
     """How the job's method keeps bounds: its table's ``constrain``, else the default."""
-    table = {"gradient": job.gradient, "cmaes": job.cmaes}.get(job.method, {})
+    if job.method == "hybrid":
+        return "project"  # the hybrid searches the unit box (cpgjax.optim.hybrid)
+    if job.method == "auto":  # not a method yet: the space's size is all auto asks of it
+        return "reparam"
+    table = job.raw.get(job.method, {})
     return table.get("constrain", CONSTRAIN_DEFAULT[job.method])
 
 
@@ -353,6 +411,9 @@ def make_space(job: Job, start: CPGConfig):
     for k, v in enumerate(job.vary):
         key = f"vary[{k}]"
         lo, hi = v.bounds
+        if v.param in drive_mod.FIELDS and start.params.drive is None:
+            raise JobError(f"{job.source}: key '{key}.param' = '{v.param}' is a drive-map coefficient, but the start "
+                           f"'{job.start}' has no drive maps (start from a cpgjax.params/2 file with a 'drive' object)")
         lim_lo, lim_hi = _LIMITS[v.param]
         if lo < lim_lo or hi > lim_hi:
             raise JobError(f"{job.source}: key '{key}.bounds' [{lo:g}, {hi:g}] leaves the valid range [{lim_lo:g}, {lim_hi:g}] of '{v.param}'")
@@ -377,7 +438,26 @@ def make_space(job: Job, start: CPGConfig):
         else:
             for idx, sign, label in entries:
                 variables.append(Variable(v.param, (idx,), (sign,), lo, hi, f"{v.param}[{label}]" if v.param not in _SCALAR else v.param))
+    if start.params.drive is not None:
+        _check_thresholds(job, start, variables)
     return _make(start.params, variables, constrain(job))
+
+
+def _check_thresholds(job: Job, start: CPGConfig, variables) -> None:
+    """Every point of the box must keep each oscillator's d_lo below its d_hi (else a
+    search could end on a best.json that no params file accepts)."""
+    import numpy as np
+
+    lowest = {f: np.asarray(getattr(start.params.drive, f), float).copy() for f in ("d_lo", "d_hi")}
+    highest = {f: a.copy() for f, a in lowest.items()}
+    for var in variables:
+        if var.field in lowest:
+            for (i,), s in zip(var.index, var.sign):
+                lowest[var.field][i], highest[var.field][i] = sorted((s * var.lo, s * var.hi))
+    top_lo, bottom_hi = highest["d_lo"], lowest["d_hi"]
+    for i in np.flatnonzero(top_lo > bottom_hi - drive_mod.MIN_SPAN):
+        raise JobError(f"{job.source}: key 'vary': the bounds let d_lo of '{start.joints[i]}' reach {top_lo[i]:g}, "
+                       f"not below the lowest d_hi {bottom_hi[i]:g}: the thresholds must stay ordered")
 
 
 # --------------------------------------------------------------------------- running
@@ -442,16 +522,39 @@ def budget_iterations(job: Job, steps_per_eval: int) -> int:
     return max(1, job.budget_sim_steps // (job.population * steps_per_eval))
 
 
+def _gradient_config(job: Job, iterations: int, **changes):
+    from cpgjax.optim import gradient
+
+    g = {k: v for k, v in job.gradient.items() if k not in ("constrain", "population")}
+    options = tuple(sorted(g.pop("options", {}).items()))
+    return gradient.GradientConfig(**(g | changes), options=options, schedule_steps=iterations)
+
+
+def hybrid_switch(job: Job, iterations: int) -> int:
+    """The iteration at which the hybrid turns from CMA-ES to the gradient."""
+    frac = job.raw.get("hybrid", {}).get("switch_fraction", 0.5)
+    return min(max(1, round(frac * iterations)), max(iterations - 1, 1))
+
+
 def make_method(job: Job, space, iterations: int):
-    from cpgjax.optim import cmaes, gradient, random_search
+    from cpgjax.optim import cmaes, gradient, hybrid, random_search
 
     if job.method == "gradient":
-        g = {k: v for k, v in job.gradient.items() if k not in ("constrain", "population")}
-        options = tuple(sorted(g.pop("options", {}).items()))
         try:
-            return gradient.make(gradient.GradientConfig(**g, options=options, schedule_steps=iterations), space)
+            return gradient.make(_gradient_config(job, iterations), space)
         except JobError as err:
             raise JobError(f"{job.source}: key 'gradient': {err}") from None
+    if job.method == "hybrid":
+        table = job.raw.get("hybrid", {})
+        switch = hybrid_switch(job, iterations)
+        g = _gradient_config(job, max(iterations - switch, 1), learning_rate=table.get("learning_rate", 0.05))
+        try:
+            return hybrid.make(hybrid.HybridConfig(switch, table.get("sigma", 1.0), g), space, job.population)
+        except JobError as err:
+            raise JobError(f"{job.source}: key 'hybrid': {err}") from None
+    if job.method == "sep_cmaes":
+        sigma = job.raw.get("sep_cmaes", {}).get("sigma", 1.0 if space.mode == "reparam" else 0.15)
+        return cmaes.make(cmaes.CMAESConfig(sigma=sigma), space, job.population, name="sep_cmaes")
     if job.method == "cmaes":
         # sigma 1 is about a quarter of each range through the sigmoid; in the unit box, 0.3
         # let CMA-ES sample outside the box so often that it stalled on the flat clipped
@@ -459,6 +562,17 @@ def make_method(job: Job, space, iterations: int):
         sigma = job.cmaes.get("sigma", 1.0 if space.mode == "reparam" else 0.15)
         return cmaes.make(cmaes.CMAESConfig(sigma=sigma), space, job.population)
     return random_search.make(space)
+
+
+def resolve_auto(job: Job, space, objective):
+    """``method = "auto"``: the job as the method the rule picks (cpgjax.optim.auto), and
+    the choice with its reason; a job that names its method comes back as it is."""
+    if job.method != "auto":
+        return job, None
+    from cpgjax.optim import auto
+
+    choice = auto.choose(space.dim, job.population, objective.differentiable)
+    return for_method(job, choice.method), choice
 
 
 def prepare_output(out: Path, resume: bool, force: bool) -> None:
@@ -510,11 +624,14 @@ def run_job(
     from cpgjax.plots import plot_cpg
 
     if method is not None:
-        if method not in METHODS:
-            raise JobError(f"method '{method}' is not one of {', '.join(METHODS)}")
+        if method not in CHOICES:
+            raise JobError(f"method '{method}' is not one of {', '.join(CHOICES)}")
     job = for_method(job, method)
     out = Path(job.output if out is None else out)
     start, space, objective = build(job)
+    job, choice = resolve_auto(job, space, objective)
+    if choice is not None:
+        space = make_space(job, start)  # the chosen method's way of keeping bounds
     planned = budget_iterations(job, objective.steps_per_eval)
     n_iter = planned if iterations is None else iterations
     mesh = harness.device_mesh() if mesh is None else mesh
@@ -530,8 +647,9 @@ def run_job(
         m, space, objective, start_z,
         population=job.population, iterations=n_iter, seed=job.seed, store=store, resume=resume,
         fingerprint=fingerprint(job), checkpoint_every=job.checkpoint_every, mesh=mesh, callback=callback,
+        early_stop=early_stop(job.raw, job.source),
     )
-    best_params = CPGParams(*(np.asarray(a, float) for a in jax.device_get(decode(space, result.best_z))))
+    best_params = jax.tree.map(lambda a: np.asarray(a, float), jax.device_get(decode(space, result.best_z)))
     best = start.replace(params=best_params, init=locked_init(start, best_params, objective.warmup))
     start_report = objective.report(start)
     best_report = objective.report(best)
@@ -543,10 +661,12 @@ def run_job(
         "objective": job.objective,
         "description": objective.description,
         "method": job.method,
+        **({"auto": choice._asdict()} if choice is not None else {}),
         "population": job.population,
         "seed": job.seed,
         "iterations": result.iterations,
         "budget_iterations": planned,
+        "stopped_early": result.stopped,
         "sim_steps": result.sim_steps,
         "steps_per_eval": objective.steps_per_eval,
         "step_convention": "forward simulator steps; a gradient evaluation is counted at its forward steps (backward cost reported by benchmarks)",

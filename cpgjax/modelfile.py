@@ -1,12 +1,13 @@
 """Params files for the models other than ``phase``.
 
 A params file names its model in ``"model"``; a file without it is a phase-model
-file (:mod:`cpgjax.params`, unchanged). For any other model the file holds the same
+file (:mod:`cpgjax.params`, unchanged). Files of the other models are written as
+``cpgjax.params/2`` (/1 is read too) and have no drive maps. They hold the same
 ``format``, ``joints``, ``T``, ``name`` and ``meta`` keys, one top-level key per
 field of the model's ``Params`` and an ``init`` object with its ``State`` fields,
 for example::
 
-    {"format": "cpgjax.params/1", "model": "hopf", "joints": ["a", "b"],
+    {"format": "cpgjax.params/2", "model": "hopf", "joints": ["a", "b"],
      "mu": [1, 1], "omega": [6.28, 6.28], "gamma": 5, "w": [[0, 1], [1, 0]],
      "phi": [[0, 3.14], [-3.14, 0]], "T": 0.001, "init": {"x": [0.1, 0], "y": [0, 0]}}
 
@@ -73,15 +74,15 @@ def validate(config, source: str = "params"):
         raise ParamsError(f"{source}: field 'name' must be a string")
     if config.meta is not None and not isinstance(config.meta, dict):
         raise ParamsError(f"{source}: field 'meta' must be an object")
-    return CPGConfig(joints, params, init, float(T), config.name, config.meta, config.model)
+    return CPGConfig(joints, params, init, float(T), config.name, config.meta, model=config.model)
 
 
 def from_dict(data: dict, source: str = "params"):
-    from cpgjax.params import FORMAT, CPGConfig
+    from cpgjax.params import FORMATS, CPGConfig
 
     m = _module(data.get("model"), source)
-    if data.get("format") != FORMAT:
-        raise ParamsError(f"{source}: field 'format' must be \"{FORMAT}\", got {_short(data.get('format'))}")
+    if data.get("format") not in FORMATS:
+        raise ParamsError(f"{source}: field 'format' must be one of {', '.join(FORMATS)}, got {_short(data.get('format'))}")
     fields = tuple(m.PARAM_SHAPES)
     for key in data:
         if key not in _COMMON and key not in fields:
@@ -101,15 +102,16 @@ def from_dict(data: dict, source: str = "params"):
     if not isinstance(data["joints"], list):
         raise ParamsError(f"{source}: field 'joints' must be a list of names")
     config = CPGConfig(tuple(data["joints"]), m.Params(**{f: data[f] for f in fields}), m.State(**init), data["T"],
-                       data.get("name"), data.get("meta"), data["model"])
+                       data.get("name"), data.get("meta"), model=data["model"])
     return validate(config, source)
 
 
 def to_dict(config) -> dict:
-    from cpgjax.params import FORMAT
+    from cpgjax.params import FORMAT_DRIVE
 
     m = _module(config.model, "params")
-    out: dict[str, Any] = {"format": FORMAT, "model": config.model}
+    # Written as /2, the format that adds optional keys (a /1 reader refuses "model" by name).
+    out: dict[str, Any] = {"format": FORMAT_DRIVE, "model": config.model}
     if config.name is not None:
         out["name"] = config.name
     out["joints"] = list(config.joints)

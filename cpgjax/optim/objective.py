@@ -22,9 +22,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from cpgjax import drive as drive_mod
 from cpgjax import gaits, network
 from cpgjax.errors import InputError, JobError, short_repr
-from cpgjax.params import MAX_OMEGA, CPGConfig, CPGParams
+from cpgjax.params import MAX_OMEGA, PARAM_FIELDS, CPGConfig, CPGParams
 
 
 class Objective(NamedTuple):
@@ -42,6 +43,8 @@ class Objective(NamedTuple):
     fn_args, args: optional ``fn_args(params, *args) == fn(params)`` with ``args``
       arrays (the simulator's start phases) that the harness passes to its jitted step
       as arguments, so that a new seed does not compile a new program.
+    differentiable: whether reverse mode gives a usable gradient of ``fn`` (an MJX model
+      needs ``iterations="1"``, docs/sim.md); ``method = "auto"`` asks.
     """
 
     fn: Callable[[CPGParams], jax.Array]
@@ -52,11 +55,12 @@ class Objective(NamedTuple):
     warmup: float = 0.0
     fn_args: Callable[..., jax.Array] | None = None
     args: tuple = ()
+    differentiable: bool = True
 
     def report(self, config: CPGConfig) -> dict:
         if self.evaluate is not None:
             return self.evaluate(config)
-        p = CPGParams(*(jnp.asarray(a, jnp.float32) for a in config.params))
+        p = jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), config.params)
         return {"value": float(jax.jit(self.fn)(p))}
 
 
@@ -89,6 +93,7 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         ref = network.rollout(target.params, init, start.T, n_steps).theta
 
         def fn(p: CPGParams):
+            p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
             theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta
             return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
 
@@ -97,7 +102,9 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         ref_p = target.params
 
         def fn(p: CPGParams):
-            return -sum(jnp.sum((jnp.asarray(a) - jnp.asarray(b, jnp.result_type(a))) ** 2) for a, b in zip(p, ref_p))
+            p = drive_mod.at(p, start.default_drive)
+            return -sum(jnp.sum((jnp.asarray(getattr(p, f)) - jnp.asarray(getattr(ref_p, f), jnp.result_type(getattr(p, f)))) ** 2)
+                        for f in PARAM_FIELDS)
 
         return Objective(fn, 1, f"squared distance to the '{gait}' gait's parameters at {omega:g} rad/s")
     raise JobError(f"{source}: key 'objective' = '{objective}' is not one of robot 'cpg''s ({', '.join(CPG_OBJECTIVES)})")
@@ -182,7 +189,10 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     except InputError as err:
         raise JobError(f"{source}: key 'start': {err}") from None
     try:
-        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T), **kwargs)
+        # A start with drive maps is scored at its default drive (one level per job for now).
+        drive = None if start.default_drive is None else drive_mod.constant_command(start.default_drive)
+        fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T),
+                                drive=drive, **kwargs)
     except InputError as err:
         raise JobError(f"{source}: key '{_blame(err)}': {err}") from None
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
@@ -196,10 +206,16 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
         pos = res.pop("outputs").pos
         return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
 
+    try:
+        sim.check_differentiable(fn.plant)
+        differentiable = True
+    except InputError:
+        differentiable = False
     shoved = f", {len(pushes)} push{'es' if len(pushes) > 1 else ''}" if pushes else ""
     return Objective(fn, int(fn.physics_steps), f"{robot_name} {objective}, {horizon:g} s x {n_starts} starts{shoved}",
                      evaluate=evaluate, unit="m" if objective in ("forward", "backward") else "rad", warmup=float(warmup),
-                     fn_args=getattr(fn, "with_shifts", None), args=(fn.shifts,) if hasattr(fn, "with_shifts") else ())
+                     fn_args=getattr(fn, "with_shifts", None), args=(fn.shifts,) if hasattr(fn, "with_shifts") else (),
+                     differentiable=differentiable)
 
 
 def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
