@@ -168,6 +168,23 @@ def test_matsuoka_frequency_matches_matsuokas_approximation(x64):
     assert abs(ranges[6] / ranges[0] - 2.0) < 1e-2  # and twice the amplitude
 
 
+def test_matsuoka_coupling_sign_sets_in_phase_or_antiphase(x64):
+    # c[i, j] feeds oscillator j's neuron k into oscillator i's neuron k: excitation
+    # (c > 0) locks two oscillators in phase, inhibition (c < 0) in anti-phase.
+    def pair(c):
+        two = np.ones(2)
+        return matsuoka.Params(tau=0.1 * two, tau_a=0.5 * two, beta=2.5 * two, w_inh=2.0 * two, s=two, c=np.array([[0, c], [c, 0]]))
+
+    init = matsuoka.State(u1=np.array([0.1, 0.0]), u2=np.array([0.0, 0.05]), v1=np.zeros(2), v2=np.array([0.0, 0.1]))
+    traj = _sweep(_stack([pair(0.3), pair(-0.3)]), _stack([init] * 2), 1e-3, 20000, "matsuoka", "rk4")
+    y = np.asarray(traj.theta[:, 10000:])
+    for k, want in ((0, 0.0), (1, math.pi)):
+        a, b = _crossings(y[k, :, 0]), _crossings(y[k, :, 1])
+        period = np.mean(np.diff(a))
+        lags = np.array([(b[b >= t][0] - t) / period * 2 * math.pi for t in a[-6:-1]])
+        assert np.all(np.abs(np.angle(np.exp(1j * (lags - want)))) < 0.02), (want, lags)
+
+
 # --------------------------------------------------------------------------- leaky-integrator half-centres
 
 ESCAPE, RELEASE = -2.0, -0.5  # synaptic thresholds (I = 1, b = 2.5, w = 2)
@@ -234,6 +251,11 @@ def test_asymmetric_inhibition_changes_duty_cycle(x64):
     assert abs(duty[2] - 0.5) < 0.01  # symmetric coupling: half each
 
 
+def _pad(a, *extra):
+    """The half-centre's per-neuron values followed by those of the added neurons."""
+    return np.concatenate([np.asarray(a, float), np.asarray(extra, float)])
+
+
 def _gated_chain(gate_in, gate_out):
     """Half-centre A, B; A -> G gated by ``gate_in``; G -> M (a motor neuron) gated by ``gate_out``."""
     hc = _half_centre(ESCAPE)
@@ -244,11 +266,10 @@ def _gated_chain(gate_in, gate_out):
     w[3, 2] = 1.0  # G excites M
     g = np.ones((n, n))
     g[2, 0], g[3, 2] = gate_in, gate_out
-    pad = lambda a, *extra: np.concatenate([np.asarray(a), np.asarray(extra, float)])
     # G rests below its threshold (I = -1.5 < theta = 0) and fires only when A drives it;
     # M has no adaptation and no synapses out: its v is a linear filter of its input.
-    return leaky.Params(tau=pad(hc.tau, 0.05, 0.05), tau_a=pad(hc.tau_a, 0.5, 0.5), b=pad(hc.b, 0.0, 0.0),
-                        I=pad(hc.I, -1.5, 0.0), theta=pad(hc.theta, 0.0, 0.0), k=pad(hc.k, 0.05, 1.0), w=w, gate=g)
+    return leaky.Params(tau=_pad(hc.tau, 0.05, 0.05), tau_a=_pad(hc.tau_a, 0.5, 0.5), b=_pad(hc.b, 0.0, 0.0),
+                        I=_pad(hc.I, -1.5, 0.0), theta=_pad(hc.theta, 0.0, 0.0), k=_pad(hc.k, 0.05, 1.0), w=w, gate=g)
 
 
 def test_gating_switches_propagation_and_scales_amplitude(x64):
@@ -283,12 +304,11 @@ def _context_network(context_on: bool):
     w[:2, :2] = hc.w
     w[3, 0] = w[4, 0] = 2.0  # C -> G1, C -> G2
     w[3, 2], w[4, 2] = 2.0, -3.0  # Co excites G1, inhibits G2
-    pad = lambda a, *extra: np.concatenate([np.asarray(a), np.asarray(extra, float)])  # noqa: E731
     # G1 rests too low to follow C alone (v in [-2.5, -0.5] < theta = 0); G2 follows it
     # (v in [-1, 1]) unless Co pushes it down. Co is tonic: on (I = 1) or silent (I = -1).
-    return leaky.Params(tau=pad(hc.tau, 0.05, 0.05, 0.05), tau_a=pad(hc.tau_a, 0.5, 0.5, 0.5), b=pad(hc.b, 0, 0, 0),
-                        I=pad(hc.I, 1.0 if context_on else -1.0, -2.5, -1.0), theta=pad(hc.theta, 0, 0, 0),
-                        k=pad(hc.k, 0.05, 0.05, 0.05), w=w, gate=np.ones((n, n)))
+    return leaky.Params(tau=_pad(hc.tau, 0.05, 0.05, 0.05), tau_a=_pad(hc.tau_a, 0.5, 0.5, 0.5), b=_pad(hc.b, 0, 0, 0),
+                        I=_pad(hc.I, 1.0 if context_on else -1.0, -2.5, -1.0), theta=_pad(hc.theta, 0, 0, 0),
+                        k=_pad(hc.k, 0.05, 0.05, 0.05), w=w, gate=np.ones((n, n)))
 
 
 def test_context_neuron_routes_the_rhythm_as_in_the_seeds_gating_figure(x64):
