@@ -2,24 +2,32 @@
 
 Everything here is a pure function of explicit pytrees, so callers can ``jit``,
 ``vmap`` and ``grad`` it. A rollout is one ``lax.scan``; a schedule is data (an
-index of the parameter set active at each step, and a state kick added before
-each step), so switching gaits or perturbing the state does not recompile.
+index of the parameter set active at each step, a state kick added before each
+step, and, for params with drive maps, the drive each step runs at), so switching
+gaits, perturbing the state or changing the drive does not recompile.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import Mapping, NamedTuple, Sequence
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from cpgjax import drive as drive_mod
 from cpgjax import integrate
-from cpgjax.oscillators import MODELS
 from cpgjax.errors import InputError, ParamsError
-from cpgjax.params import CPGConfig, CPGParams, CPGState
+from cpgjax.oscillators import MODELS, is_map
+from cpgjax.params import MAX_STATE, CPGConfig, CPGParams, CPGState, numbers_only
+
+# Steps one rollout may take: 27.8 h at the seed's T = 0.01 s, about 0.6 GB of float32
+# trajectory for 3 oscillators.
+MAX_STEPS = 10_000_000
+MAX_SEED = 2**32 - 1
 
 
 def _model(model: str):
@@ -29,10 +37,22 @@ def _model(model: str):
         raise InputError(f"unknown oscillator model '{model}' (choose from {', '.join(MODELS)})") from None
 
 
-def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase") -> CPGState:
-    """Advance the network by ``dt`` seconds."""
-    derivative = _model(model).derivative
-    return integrate.get(method)(lambda s: derivative(params, s), state, dt)
+def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase", drive=None) -> CPGState:
+    """Advance the network by ``dt`` seconds (the model's Params and State pytrees);
+    params with drive maps run at ``drive`` (held over the step), params without
+    ignore it.
+
+    A map model (Rulkov) advances one iteration of its own rule; ``dt`` then only
+    labels time, and ``method`` must be the default.
+    """
+    m = _model(model)
+    if is_map(m):
+        if method != "euler":
+            raise InputError(f"model '{model}' is a discrete map: it has its own step rule, not integration method '{method}'")
+        return m.step(params, state)
+    if hasattr(params, "drive"):  # only the phase model has drive maps
+        params = drive_mod.at(params, drive)
+    return integrate.get(method)(lambda s: m.derivative(params, s), state, dt)
 
 
 def output(state: CPGState, model: str = "phase"):
@@ -46,10 +66,12 @@ class Schedule(NamedTuple):
     Attributes:
       index: (n,) int, which of the stacked parameter sets drives step k.
       kick: CPGState of (n, N) arrays, added to the state just before step k.
+      drive: (n,) the drive step k runs at (params with drive maps), or None.
     """
 
     index: jax.Array
     kick: CPGState
+    drive: jax.Array | None = None
 
 
 class Trajectory(NamedTuple):
@@ -58,6 +80,7 @@ class Trajectory(NamedTuple):
     t: jax.Array  # (n+1,) s
     state: CPGState  # each (n+1, N)
     theta: jax.Array  # (n+1, N) rad
+    drive: np.ndarray | None = None  # (n+1,) the drive at each sample (host-side), if any
 
 
 def rollout(
@@ -78,16 +101,17 @@ def rollout(
     out = _model(model).output
 
     def body(state, xs):
+        d = None
         if schedule is None:
             p = params
         else:
-            k, kick = xs
+            k, kick, d = xs
             p = jax.tree.map(lambda a: a[k], params)
             state = jax.tree.map(jnp.add, state, kick)
-        new = step(p, state, dt, method, model)
+        new = step(p, state, dt, method, model, d)
         return new, (new, out(new))
 
-    xs = None if schedule is None else (schedule.index, schedule.kick)
+    xs = None if schedule is None else (schedule.index, schedule.kick, schedule.drive)
     _, (states, theta) = jax.lax.scan(body, init, xs, length=n_steps)
     states = jax.tree.map(lambda a0, a: jnp.concatenate([jnp.asarray(a0, a.dtype)[None], a]), init, states)
     t = jnp.arange(n_steps + 1) * dt
@@ -114,6 +138,23 @@ class Perturbation:
     delta: Mapping[str, Sequence[float]]
 
 
+def check_steps(seconds: float, dt: float, what: str = "seconds") -> int:
+    """Steps of ``dt`` in ``seconds``; ParamsError past :data:`MAX_STEPS` (a run that
+    long cannot be held in memory, and is a unit mistake more often than a wish)."""
+    n_steps = int(round(seconds / dt))
+    if n_steps > MAX_STEPS:
+        raise ParamsError(f"{what} = {seconds:g} s is {n_steps:g} steps of {dt:g} s: more than the {MAX_STEPS:,} a run may take")
+    return n_steps
+
+
+def check_seed(seed, what: str = "seed") -> int:
+    """A seed as a random key holds it: jax.random keeps 32 bits, so 2**32 would give
+    the run of seed 0 and -1 that of 2**32 - 1, silently."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"{what} must be an integer from 0 to {MAX_SEED}, got {seed!r}")
+    return int(seed)
+
+
 def _step_index(time: float, dt: float, n_steps: int, what: str) -> int:
     if not np.isfinite(time) or time < 0:
         raise ParamsError(f"{what} time must be a finite number of seconds >= 0, got {time}")
@@ -130,26 +171,53 @@ def build_schedule(
     n_steps: int,
     switches: Sequence[Switch] = (),
     perturbations: Sequence[Perturbation] = (),
+    drive: drive_mod.Command | None = None,
+    default_drive: float | None = None,
+    state_type: type = CPGState,
 ) -> tuple[CPGParams, Schedule]:
-    """Turn switches and perturbations into stacked params and a :class:`Schedule`."""
+    """Turn switches, perturbations and a drive command into stacked params and a
+    :class:`Schedule`. Params with drive maps run at ``drive`` (else at
+    ``default_drive`` throughout); params without must not be given a drive.
+    ``state_type`` is the model's State, whose fields a perturbation may name."""
     switches = sorted(switches, key=lambda s: s.time)
     sets = [base] + [s.params for s in switches]
+    maps = [getattr(s, "drive", None) is None for s in sets]  # only the phase model has drive maps
+    if any(m != maps[0] for m in maps):
+        raise ParamsError("a switch must keep the drive maps' presence: all parameter sets have drive maps or none does")
     stacked = jax.tree.map(lambda *a: np.stack([np.asarray(x, float) for x in a]), *sets)
     index = np.zeros(n_steps, np.int32)
     for i, s in enumerate(switches, start=1):
         index[_step_index(s.time, dt, n_steps, "switch"):] = i
-    kick = {f: np.zeros((n_steps, n)) for f in CPGState._fields}
+    kick = {f: np.zeros((n_steps, n)) for f in state_type._fields}
     for p in perturbations:
         k = _step_index(p.time, dt, n_steps, "perturbation")
         for field, delta in p.delta.items():
             if field not in kick:
-                raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(CPGState._fields)})")
-            delta = np.asarray(delta, float)
-            if delta.shape != (n,) or not np.all(np.isfinite(delta)):
-                raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers")
+                raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(state_type._fields)})")
+            try:
+                delta = np.asarray(delta if numbers_only(delta) else None, float)
+            except (TypeError, ValueError, OverflowError):
+                delta = np.full(0, np.nan)
+            if delta.shape != (n,) or not np.all(np.abs(delta) <= MAX_STATE):
+                raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers within +-{MAX_STATE:g}")
             if k < n_steps:
                 kick[field][k] += delta
-    return stacked, Schedule(index=index, kick=CPGState(**kick))
+    return stacked, Schedule(index=index, kick=state_type(**kick), drive=drive_steps(base, n_steps, dt, drive, default_drive))
+
+
+def drive_steps(params: CPGParams, n_steps: int, dt: float, drive: drive_mod.Command | None,
+                default_drive: float | None) -> np.ndarray | None:
+    """The drive of each step: the command's, else the default; None for params
+    without drive maps (which keeps their compiled program the drive-free one)."""
+    if getattr(params, "drive", None) is None:
+        if drive is not None:
+            raise ParamsError("a drive was given but these params have no drive maps (a cpgjax.params/2 file with a 'drive' object)")
+        return None
+    if drive is None:
+        if default_drive is None:
+            raise ParamsError("these params have drive maps: give a drive (a number, or a schedule over time)")
+        drive = drive_mod.constant_command(default_drive)
+    return drive_mod.per_step(drive, n_steps, dt)
 
 
 @functools.partial(jax.jit, static_argnames=("n_steps", "method", "model"))
@@ -163,17 +231,26 @@ def simulate(
     switches: Sequence[Switch] = (),
     perturbations: Sequence[Perturbation] = (),
     method: str = "euler",
-    model: str = "phase",
+    model: str | None = None,
+    drive: drive_mod.Command | None = None,
 ) -> Trajectory:
-    """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on)."""
+    """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on).
+    ``model`` defaults to the one the config names. Params with drive maps run at
+    ``drive`` (a :class:`cpgjax.drive.Command`), by default at the config's default drive."""
+    model = config.model if model is None else model
     if not np.isfinite(seconds) or seconds <= 0:
         raise ParamsError(f"seconds must be a positive finite number, got {seconds}")
-    n_steps = int(round(seconds / config.T))
+    n_steps = check_steps(seconds, config.T)
     if n_steps < 1:
         raise ParamsError(f"seconds = {seconds:g} is shorter than one step (T = {config.T:g} s)")
     integrate.get(method)
     _model(model)
-    stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations)
+    stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations,
+                                       drive, config.default_drive, type(config.init))
     traj = _rollout_jit(stacked, config.init, config.T, n_steps, schedule, method, model)
     # Time on the host in float64, so that a float32 run still labels samples exactly.
-    return jax.tree.map(np.asarray, traj)._replace(t=np.arange(n_steps + 1) * config.T)
+    t = np.arange(n_steps + 1) * config.T
+    d = None
+    if schedule.drive is not None:
+        d = (drive or drive_mod.constant_command(config.default_drive)).at(t)
+    return jax.tree.map(np.asarray, traj)._replace(t=t, drive=d)

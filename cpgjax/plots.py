@@ -48,6 +48,8 @@ def plot_cpg(path: str | Path, config: CPGConfig, traj: Trajectory, events: Sequ
       focus: index of the oscillator whose phase, amplitude and offset are shown
         (the seed shows the middle joint).
     """
+    if getattr(config, "model", "phase") != "phase":
+        return _plot_model(path, config, traj, events, focus)
     fig, (ax1, ax2, ax3) = subplots(3, 1, figsize=(10, 7), sharex=True, height_ratios=[2, 1, 1])
     for i, name in enumerate(config.joints):
         ax1.plot(traj.t, np.degrees(traj.theta[:, i]), label=name)
@@ -72,13 +74,37 @@ def plot_cpg(path: str | Path, config: CPGConfig, traj: Trajectory, events: Sequ
     save_figure(fig, path)
 
 
+def _plot_model(path, config: CPGConfig, traj: Trajectory, events, focus: int) -> None:
+    """Any other model: its outputs on top, every state variable of one unit below, in the
+    model's own units (rad for hopf and kuramoto; dimensionless for the neuron models)."""
+    fig, (ax1, ax2) = subplots(2, 1, figsize=(10, 6), sharex=True, height_ratios=[2, 1])
+    for i, name in enumerate(config.joints):
+        ax1.plot(traj.t, traj.theta[:, i], label=name)
+    ax1.set_ylabel(f"output ({config.model})")
+    ax1.legend(loc="upper right", ncol=len(config.joints))
+    ax1.set_title(f"{config.name or 'CPG'}: {config.model} model output")
+    name = config.joints[focus]
+    for field, values in zip(traj.state._fields, traj.state):
+        ax2.plot(traj.t, values[:, focus], lw=0.8, label=f"{field} ({name})")
+    ax2.set_ylabel("state")
+    ax2.set_xlabel("time t (s)")
+    ax2.legend(loc="upper right")
+    for ax in (ax1, ax2):
+        for t in events:
+            ax.axvline(t, color="k", ls="--", lw=0.8)
+        ax.grid(alpha=0.3)
+    save_figure(fig, path)
+
+
 def plot_run(path: str | Path, run) -> None:
     """`cpgjax plot`: gait diagram (if contacts), joint traces, phase differences, path (if any).
 
     Phase differences are relative to the first joint and wrapped to (-pi, pi], in rad.
     """
-    panels = ["joints", "phase"] + (["gait"] if run.contact is not None else []) + (["path"] if run.torso_xy is not None else [])
-    heights = {"joints": 2, "phase": 1.2, "gait": 0.25 * max(len(run.feet), 2), "path": 2.5}
+    drive = getattr(run, "drive", None)
+    panels = (["joints", "phase"] + (["drive"] if drive is not None else []) + (["gait"] if run.contact is not None else [])
+              + (["path"] if run.torso_xy is not None else []))
+    heights = {"joints": 2, "phase": 1.2, "drive": 0.8, "gait": 0.25 * max(len(run.feet), 2), "path": 2.5}
     fig, axes = subplots(len(panels), 1, figsize=(10, sum(heights[p] for p in panels) * 1.4 + 0.6),
                              height_ratios=[heights[p] for p in panels])
     axes = dict(zip(panels, np.atleast_1d(axes)))
@@ -97,7 +123,13 @@ def plot_run(path: str | Path, run) -> None:
     ax.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi], ["−π", "−π/2", "0", "π/2", "π"])
     ax.set_ylabel("phase difference (rad)")
     ax.set_xlabel("time (s)")
-    ax.legend(loc="upper right", ncol=max(1, len(run.joints) - 1))
+    if len(run.joints) > 1:  # a lone oscillator has no phase differences to label
+        ax.legend(loc="upper right", ncol=len(run.joints) - 1)
+    if "drive" in axes:
+        ax = axes["drive"]
+        ax.plot(run.t, drive, color="k")
+        ax.set_ylabel("drive d")
+        ax.set_xlabel("time (s)")
     if "gait" in axes:
         ax = axes["gait"]
         dt = float(np.median(np.diff(run.t))) if len(run.t) > 1 else 1.0

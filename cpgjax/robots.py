@@ -79,7 +79,8 @@ class Robot:
     Attributes:
       name: registry key.
       mjcf: file name under ``mjcf/``.
-      joints: one :class:`JointMap` per oscillator, in network order.
+      joints: one :class:`JointMap` per actuated oscillator, in network order; a
+        network may have more oscillators after these (hidden: they only couple).
       torso: the body whose pose the objectives measure.
       gaits: names of the built-in gaits.
       gait_fn: name -> CPGConfig for those gaits.
@@ -109,12 +110,33 @@ class Robot:
             raise InputError(f"robot '{self.name}' has no gait '{name}' (choose from {', '.join(self.gaits)})")
         return self.gait_fn(name)
 
+    def hidden(self, config: CPGConfig) -> tuple[str, ...]:
+        """The config's hidden oscillators: those after the robot's, which drive no
+        actuator and only couple (the seed's "additional oscillators")."""
+        return tuple(config.joints[len(self.joints):])
+
     def check_config(self, config: CPGConfig) -> None:
-        """A params file must name this robot's oscillators in this order."""
-        if tuple(config.joints) != self.oscillators:
-            raise InputError(
-                f"params joints {list(config.joints)} do not match robot '{self.name}' oscillators {list(self.oscillators)}"
-            )
+        """A params file must name this robot's oscillators first, in this order; any
+        oscillators after them are hidden (they couple, drive no actuator). The MJX
+        rollout runs the phase model only, for now."""
+        model = getattr(config, "model", "phase")
+        if model != "phase":
+            raise InputError(f"params file is for model '{model}': the robot simulation runs the phase model only")
+        joints, mine = tuple(config.joints), self.oscillators
+        if joints[: len(mine)] == mine:
+            return
+        early = [j for j in joints[: len(mine)] if j not in mine]  # hidden ones placed among the robot's
+        missing = [j for j in mine if j not in joints]
+        if missing:
+            why = f"it lacks {', '.join(repr(j) for j in missing)}"
+        elif early:
+            why = f"hidden oscillators ({', '.join(repr(j) for j in early)}) must come after the robot's"
+        else:
+            why = "they are in another order"
+        raise InputError(
+            f"params joints {list(joints)} do not match robot '{self.name}' oscillators {list(mine)}: {why}"
+            " (the robot's come first, in that order; any after them are hidden: they couple, drive no actuator)"
+        )
 
 
 HEXAPOD3 = Robot(
@@ -178,7 +200,7 @@ def resolve(m: mujoco.MjModel, jm: JointMap, source: str) -> Resolved:
 
     Raises:
       ModelError: the model has no such actuator (the message lists those it has), or
-        the actuator does not drive a joint.
+        the actuator does not drive a hinge joint.
     """
     import mujoco
 
@@ -191,6 +213,10 @@ def resolve(m: mujoco.MjModel, jm: JointMap, source: str) -> Resolved:
     if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
         raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
     j = int(m.actuator_trnid[a, 0])
+    if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+        kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"#{j}"
+        raise ModelError(f"{source}: actuator '{jm.actuator}' drives {kind} joint '{name}'; an oscillator sets a hinge's angle (rad)")
     lo, hi = (float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1])) if m.jnt_limited[j] else (-math.inf, math.inf)
     if m.actuator_ctrllimited[a]:
         lo, hi = max(lo, float(m.actuator_ctrlrange[a, 0])), min(hi, float(m.actuator_ctrlrange[a, 1]))

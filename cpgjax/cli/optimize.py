@@ -7,6 +7,8 @@ import sys
 
 from cpgjax.errors import InputError
 
+EXAMPLE = "cpgjax optimize optimize/hexapod-forward.toml"
+
 
 def _positive_int(text: str) -> int:
     import argparse
@@ -25,11 +27,13 @@ def add_parser(sub):
     p.add_argument("job", metavar="JOB.toml", help="the job file")
     p.add_argument("--out", metavar="DIR", help="output folder (default: the job's 'output')")
     p.add_argument("--iterations", type=_positive_int, metavar="N", help="run N iterations instead of what the budget buys")
-    p.add_argument("--method", choices=("gradient", "cmaes", "random"), help="override the job's method (same budget)")
+    p.add_argument("--method", choices=("gradient", "cmaes", "random", "hybrid", "sep_cmaes", "auto"),
+                   help="override the job's method (same budget)")
     p.add_argument("--population", type=_positive_int, metavar="N",
                    help="override the members searched in parallel, every method's (e.g. hundreds on a GPU)")
     p.add_argument("--sim-steps", type=_positive_int, metavar="N", help="override the budget: N simulator steps")
     p.add_argument("--seed", type=int, metavar="N", help="override the job's seed")
+    p.add_argument("--no-early-stop", action="store_true", help="run the whole budget even if the job has [early_stop]")
     p.add_argument("--resume", action="store_true", help="continue the run in DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="overwrite the run in DIR")
     p.add_argument("--cache-dir", metavar="DIR", help="JAX compilation cache folder (default: the job's cache_dir, else $CPGJAX_CACHE_DIR or ~/.cache/cpgjax/jax)")
@@ -53,7 +57,8 @@ def run(args) -> int:
 
     if args.resume and args.force:
         raise InputError("--resume and --force contradict each other")
-    job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed)
+    job = jobs.override(jobs.load(args.job), population=args.population, sim_steps=args.sim_steps, seed=args.seed,
+                        early_stop=False if args.no_early_stop else None)
     if args.cache_dir or job.cache_dir:
         cache.enable(args.cache_dir or job.cache_dir)
     _distributed(job)
@@ -76,5 +81,8 @@ def run(args) -> int:
             bar.close()
     s = outcome.summary
     ratio = f" ({s['best_over_start']:.3g} x the start gait's {s['start_value']:.4g})" if s.get("best_over_start") is not None else ""
-    print(f"{job.name}: best {s['objective']} = {outcome.best_value:.6g}{ratio} after {outcome.iterations} iterations, {outcome.sim_steps:,} simulator steps -> {outcome.out / 'best.json'}")
+    chosen = f" (auto chose {s['method']}: {s['auto']['reason']})" if "auto" in s else ""
+    stopped = f" ({s['stopped_early']})" if s.get("stopped_early") else ""
+    print(f"{job.name}: best {s['objective']} = {outcome.best_value:.6g}{ratio} after {outcome.iterations} iterations, "
+          f"{outcome.sim_steps:,} simulator steps{stopped}{chosen} -> {outcome.out / 'best.json'}", file=args.stdout)
     return 0

@@ -14,7 +14,6 @@ import json
 import os
 import re
 import shutil
-import tempfile
 from importlib import resources
 from pathlib import Path
 from string import Template
@@ -22,7 +21,8 @@ from typing import Sequence
 
 import numpy as np
 
-from cpgjax import __version__
+from cpgjax import __version__, drive
+from cpgjax._io import temporary_folder
 from cpgjax.errors import ExportError
 from cpgjax.export import _c, fixed
 from cpgjax.export import servos as servos_mod
@@ -123,10 +123,15 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
         raise ExportError("export needs one name per params file")
     if len(configs) > 255:
         raise ExportError(f"{len(configs)} gaits: the firmware numbers gaits with uint8_t (at most 255)")
-    for name in names:
+    for c, name in zip(configs, names):
         _c.check_identifier(name, "gait name")
+        if c.model != "phase":
+            raise ExportError(f"gait '{name}' is for model '{c.model}': the firmware runs the phase model only")
     _c.check_unique(list(names), "gait name")
     out = [validate(c, f"gait '{name}'") for c, name in zip(configs, names)]
+    for cfg, name in zip(out, names):
+        if not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
+            raise ExportError(f"gait '{name}': drive maps are not exported yet")
     first = out[0]
     for joint in first.joints:
         _c.check_identifier(joint, "joint name")
@@ -395,18 +400,17 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
 def _write_folder(out: Path, files: dict[str, str]) -> None:
     out = out.absolute()
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    tmp = temporary_folder(out)  # the umask's mode, as a plain mkdir gives
     try:
         for name, text in files.items():
             with open(tmp / name, "w") as f:
                 f.write(text)
                 f.flush()
                 os.fsync(f.fileno())
-        os.chmod(tmp, 0o755)
         if out.exists():
             # A folder cannot be replaced in one rename unless it is empty: move the
             # old export aside first, then drop it once the new one is in place.
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
+            old = temporary_folder(out, ".old")
             os.rmdir(old)
             os.rename(out, old)
             try:

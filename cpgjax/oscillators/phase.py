@@ -21,6 +21,8 @@ import jax.numpy as jnp
 
 from cpgjax.params import CPGParams, CPGState
 
+Params, State = CPGParams, CPGState  # the interface's names for this model's pytrees
+
 
 def phase_rate(params: CPGParams, state: CPGState):
     """dphi/dt, (N,). ``diff[i, j] = phi_j - phi_i - phi_bias[i, j]``."""
@@ -38,3 +40,8 @@ def derivative(params: CPGParams, state: CPGState) -> CPGState:
 def output(state: CPGState):
     """Joint set-points theta_i, rad."""
     return state.x + state.r * jnp.sin(state.phi)
+
+
+def phase(state):
+    """The oscillators' phases, rad (for run files and phase plots)."""
+    return state.phi
