@@ -21,7 +21,7 @@ import numpy as np
 from cpgjax import drive as drive_mod
 from cpgjax import integrate
 from cpgjax.errors import InputError, ParamsError
-from cpgjax.oscillators import MODELS
+from cpgjax.oscillators import MODELS, is_map
 from cpgjax.params import MAX_STATE, CPGConfig, CPGParams, CPGState, numbers_only
 
 # Steps one rollout may take: 27.8 h at the seed's T = 0.01 s, about 0.6 GB of float32
@@ -38,11 +38,21 @@ def _model(model: str):
 
 
 def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase", drive=None) -> CPGState:
-    """Advance the network by ``dt`` seconds; params with drive maps run at ``drive``
-    (held over the step), params without ignore it."""
-    params = drive_mod.at(params, drive)
-    derivative = _model(model).derivative
-    return integrate.get(method)(lambda s: derivative(params, s), state, dt)
+    """Advance the network by ``dt`` seconds (the model's Params and State pytrees);
+    params with drive maps run at ``drive`` (held over the step), params without
+    ignore it.
+
+    A map model (Rulkov) advances one iteration of its own rule; ``dt`` then only
+    labels time, and ``method`` must be the default.
+    """
+    m = _model(model)
+    if is_map(m):
+        if method != "euler":
+            raise InputError(f"model '{model}' is a discrete map: it has its own step rule, not integration method '{method}'")
+        return m.step(params, state)
+    if hasattr(params, "drive"):  # only the phase model has drive maps
+        params = drive_mod.at(params, drive)
+    return integrate.get(method)(lambda s: m.derivative(params, s), state, dt)
 
 
 def output(state: CPGState, model: str = "phase"):
@@ -163,24 +173,27 @@ def build_schedule(
     perturbations: Sequence[Perturbation] = (),
     drive: drive_mod.Command | None = None,
     default_drive: float | None = None,
+    state_type: type = CPGState,
 ) -> tuple[CPGParams, Schedule]:
     """Turn switches, perturbations and a drive command into stacked params and a
     :class:`Schedule`. Params with drive maps run at ``drive`` (else at
-    ``default_drive`` throughout); params without must not be given a drive."""
+    ``default_drive`` throughout); params without must not be given a drive.
+    ``state_type`` is the model's State, whose fields a perturbation may name."""
     switches = sorted(switches, key=lambda s: s.time)
     sets = [base] + [s.params for s in switches]
-    if any((s.drive is None) != (base.drive is None) for s in sets):
+    maps = [getattr(s, "drive", None) is None for s in sets]  # only the phase model has drive maps
+    if any(m != maps[0] for m in maps):
         raise ParamsError("a switch must keep the drive maps' presence: all parameter sets have drive maps or none does")
     stacked = jax.tree.map(lambda *a: np.stack([np.asarray(x, float) for x in a]), *sets)
     index = np.zeros(n_steps, np.int32)
     for i, s in enumerate(switches, start=1):
         index[_step_index(s.time, dt, n_steps, "switch"):] = i
-    kick = {f: np.zeros((n_steps, n)) for f in CPGState._fields}
+    kick = {f: np.zeros((n_steps, n)) for f in state_type._fields}
     for p in perturbations:
         k = _step_index(p.time, dt, n_steps, "perturbation")
         for field, delta in p.delta.items():
             if field not in kick:
-                raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(CPGState._fields)})")
+                raise ParamsError(f"perturbation names unknown state field '{field}' (choose from {', '.join(state_type._fields)})")
             try:
                 delta = np.asarray(delta if numbers_only(delta) else None, float)
             except (TypeError, ValueError, OverflowError):
@@ -189,14 +202,14 @@ def build_schedule(
                 raise ParamsError(f"perturbation of '{field}' must be {n} finite numbers within +-{MAX_STATE:g}")
             if k < n_steps:
                 kick[field][k] += delta
-    return stacked, Schedule(index=index, kick=CPGState(**kick), drive=drive_steps(base, n_steps, dt, drive, default_drive))
+    return stacked, Schedule(index=index, kick=state_type(**kick), drive=drive_steps(base, n_steps, dt, drive, default_drive))
 
 
 def drive_steps(params: CPGParams, n_steps: int, dt: float, drive: drive_mod.Command | None,
                 default_drive: float | None) -> np.ndarray | None:
     """The drive of each step: the command's, else the default; None for params
     without drive maps (which keeps their compiled program the drive-free one)."""
-    if params.drive is None:
+    if getattr(params, "drive", None) is None:
         if drive is not None:
             raise ParamsError("a drive was given but these params have no drive maps (a cpgjax.params/2 file with a 'drive' object)")
         return None
@@ -218,12 +231,13 @@ def simulate(
     switches: Sequence[Switch] = (),
     perturbations: Sequence[Perturbation] = (),
     method: str = "euler",
-    model: str = "phase",
+    model: str | None = None,
     drive: drive_mod.Command | None = None,
 ) -> Trajectory:
     """Run a params file's network for ``seconds`` (jitted; float32 unless x64 is on).
-    Params with drive maps run at ``drive`` (a :class:`cpgjax.drive.Command`), by
-    default at the config's default drive."""
+    ``model`` defaults to the one the config names. Params with drive maps run at
+    ``drive`` (a :class:`cpgjax.drive.Command`), by default at the config's default drive."""
+    model = config.model if model is None else model
     if not np.isfinite(seconds) or seconds <= 0:
         raise ParamsError(f"seconds must be a positive finite number, got {seconds}")
     n_steps = check_steps(seconds, config.T)
@@ -232,7 +246,7 @@ def simulate(
     integrate.get(method)
     _model(model)
     stacked, schedule = build_schedule(config.params, config.n, config.T, n_steps, switches, perturbations,
-                                       drive, config.default_drive)
+                                       drive, config.default_drive, type(config.init))
     traj = _rollout_jit(stacked, config.init, config.T, n_steps, schedule, method, model)
     # Time on the host in float64, so that a float32 run still labels samples exactly.
     t = np.arange(n_steps + 1) * config.T

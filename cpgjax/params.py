@@ -45,7 +45,7 @@ FORMATS = (FORMAT, FORMAT_DRIVE)
 
 # Keys a params file may hold; anything else is a typo worth reporting.
 _REQUIRED = ("format", "joints", "omega", "w", "phi", "R", "X", "a_r", "a_x", "T", "init")
-_OPTIONAL = ("name", "meta")
+_OPTIONAL = ("name", "meta", "model")  # "model" absent or "phase": this module's fields
 _OPTIONAL_2 = _OPTIONAL + ("drive",)
 _INIT_KEYS = ("phi", "r", "dr", "x", "dx")
 # The params file's "drive" object: the maps' fields plus the default drive. The
@@ -139,6 +139,8 @@ class CPGConfig:
       meta: optional free-form provenance (for example what an optimiser found).
       default_drive: the drive a rollout runs at when no command gives one; set
         exactly when ``params.drive`` is.
+      model: the oscillator model (:data:`cpgjax.oscillators.MODELS`); for any but
+        ``"phase"``, params and init are that model's pytrees (:mod:`cpgjax.modelfile`).
     """
 
     joints: tuple[str, ...]
@@ -148,6 +150,7 @@ class CPGConfig:
     name: str | None = None
     meta: dict | None = None
     default_drive: float | None = None
+    model: str = "phase"
 
     @property
     def n(self) -> int:
@@ -210,6 +213,10 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
     Raises:
       ParamsError: naming the first field that is wrong.
     """
+    if config.model != "phase":
+        from cpgjax import modelfile
+
+        return modelfile.validate(config, source)
     joints = tuple(config.joints)
     if not joints:
         raise ParamsError(f"{source}: field 'joints' must list at least one joint")
@@ -285,6 +292,10 @@ def _drive_maps(maps: Any, n: int, joints: tuple[str, ...], source: str) -> driv
 
 def to_dict(config: CPGConfig) -> dict:
     """The params-file form of a config (JSON-ready, plain lists and floats)."""
+    if config.model != "phase":
+        from cpgjax import modelfile
+
+        return modelfile.to_dict(config)
     p, s = config.params, config.init
     out: dict[str, Any] = {"format": FORMAT if p.drive is None else FORMAT_DRIVE}
     if config.name is not None:
@@ -318,6 +329,10 @@ def from_dict(data: Any, source: str = "params") -> CPGConfig:
     """
     if not isinstance(data, dict):
         raise ParamsError(f"{source}: expected a JSON object at the top level")
+    if data.get("model", "phase") != "phase":
+        from cpgjax import modelfile
+
+        return modelfile.from_dict(data, source)
     fmt = data.get("format")
     if fmt not in FORMATS:
         raise ParamsError(f"{source}: field 'format' must be \"{FORMAT}\" or \"{FORMAT_DRIVE}\", got {_short(fmt)}")
