@@ -58,7 +58,11 @@ def _fake_modules(calls):
             return 0.1 - 0.01 * jnp.mean((p.omega - 7.0) ** 2)
 
         f.physics_steps = n_starts * int(round(seconds / T)) * 2
+        f.plant = robot
         return f
+
+    def check_differentiable(plant):  # the fake robot's model has iterations = 1
+        del plant
 
     def evaluate(robot, config, seconds, seed=0, objective="forward", n_starts=16, warmup=5.0, pushes=(), return_outputs=False):
         value = 0.1 - 0.01 * float(np.mean((np.asarray(config.params.omega) - 7.0) ** 2))
@@ -67,7 +71,7 @@ def _fake_modules(calls):
         pos = np.stack([x, 0.01 * np.sin(x * 50), np.zeros(n)], axis=1)[None].repeat(n_starts, 0)
         return {"objective": value, "forward_m": value, "fell": False, "outputs": types.SimpleNamespace(pos=pos)}
 
-    sim.make_objective, sim.evaluate = make_objective, evaluate
+    sim.make_objective, sim.evaluate, sim.check_differentiable = make_objective, evaluate, check_differentiable
     return robots, sim
 
 

@@ -70,7 +70,7 @@ def test_gradient_is_finite_and_matches_finite_differences(checked, point):
     results, fd = checked
     value, g = results[point]
     assert np.isfinite(value) and value > 0.01  # the point walks: > 1 cm in 1 s
-    for leaf in g:
+    for leaf in jax.tree.leaves(g):
         assert np.all(np.isfinite(np.asarray(leaf)))
     for grp in GROUPS:
         fd_u, g_u, norm = fd[(point, grp, "grad")]
