@@ -27,10 +27,12 @@ from cpgjax import jobs, runlock
 
 ROOT = Path(__file__).resolve().parents[1]
 ITERATIONS = 30
-# Kills per method: 20 for the gradient (the most state: positions and Adam moments),
-# fewer for two others to stay in the suite's budget; the slow variant kills every other
-# method of jobs.METHODS 20 times.
-KILLS = {"gradient": 20, "cmaes": 3, "random": 3}
+# Kills per method: 20 for the gradient (positions and Adam moments) and the hybrid (CMA-ES
+# state, then the gradient's, and the switch between them: every kind of state the others
+# carry), 5 for the rest to keep the suite in its budget. CPGJAX_KILLS=N kills every
+# method N times (20 for each passed on 2026-12-16, 274 s for the four others).
+_ALL = int(os.environ.get("CPGJAX_KILLS", "0"))
+KILLS = {m: _ALL or (20 if m in ("gradient", "hybrid") else 5) for m in jobs.METHODS}
 # summary.json's only field that says how the run went rather than what it found.
 NOT_COMPARED = ("resumed_from",)
 
@@ -220,12 +222,6 @@ def _kills(zygote, tmp: Path, method: str, kills: int) -> None:
 @pytest.mark.parametrize("method", list(KILLS))
 def test_sigkill_at_random_moments_then_resume_equals_uninterrupted(zygote, tmp_path, method):
     _kills(zygote, tmp_path, method, KILLS[method])
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("method", [m for m in jobs.METHODS if KILLS.get(m, 0) < 20])
-def test_sigkill_twenty_times(zygote, tmp_path, method):
-    _kills(zygote, tmp_path, method, 20)
 
 
 def _env() -> dict:

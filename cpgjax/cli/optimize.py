@@ -54,7 +54,7 @@ def _distributed(path: str) -> bool:
     try:
         with open(path, "rb") as f:
             wanted = wanted or tomllib.load(f).get("distributed") is True
-    except (OSError, tomllib.TOMLDecodeError):
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         pass
     if not wanted:
         return False
