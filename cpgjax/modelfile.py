@@ -39,26 +39,12 @@ def _shape(code: str, n: int) -> tuple[int, ...]:
     return {"n": (n,), "nn": (n, n), "": ()}[code]
 
 
-def _joints(joints, source: str) -> tuple[str, ...]:
-    # The same rules as the phase model's (params.validate).
-    joints = tuple(joints)
-    if not joints:
-        raise ParamsError(f"{source}: field 'joints' must list at least one joint")
-    for j in joints:
-        if not isinstance(j, str) or not j:
-            raise ParamsError(f"{source}: field 'joints' must hold non-empty strings, got {_short(j)}")
-    if len(set(joints)) != len(joints):
-        dup = next(j for j in joints if joints.count(j) > 1)
-        raise ParamsError(f"{source}: field 'joints' names '{dup}' twice")
-    return joints
-
-
 def validate(config, source: str = "params"):
     """Check a non-phase config's joints, shapes, finiteness and signs; float64 copies."""
-    from cpgjax.params import MAX_STATE, MAX_T, CPGConfig, _array, _check_range
+    from cpgjax.params import MAX_STATE, MAX_T, CPGConfig, _array, _check_range, check_joints
 
     m = _module(config.model, source)
-    joints = _joints(config.joints, source)
+    joints = check_joints(config.joints, source)
     n = len(joints)
     params = m.Params(**{f: _array(getattr(config.params, f), f, _shape(code, n), source) for f, code in m.PARAM_SHAPES.items()})
     init = m.State(*(_array(getattr(config.init, f), f"init.{f}", (n,), source) for f in m.State._fields))

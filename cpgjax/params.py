@@ -207,6 +207,20 @@ def _check_range(arr: np.ndarray, field: str, lo: float, hi: float, source: str,
         )
 
 
+def check_joints(joints, source: str = "params") -> tuple[str, ...]:
+    """A params file's ``joints``, whatever its model: non-empty, distinct strings."""
+    joints = tuple(joints)
+    if not joints:
+        raise ParamsError(f"{source}: field 'joints' must list at least one joint")
+    for j in joints:
+        if not isinstance(j, str) or not j:
+            raise ParamsError(f"{source}: field 'joints' must hold non-empty strings, got {_short(j)}")
+    if len(set(joints)) != len(joints):
+        dup = next(j for j in joints if joints.count(j) > 1)
+        raise ParamsError(f"{source}: field 'joints' names '{dup}' twice")
+    return joints
+
+
 def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
     """Check shapes, finiteness and ranges; return a copy holding float64 numpy arrays.
 
@@ -217,15 +231,7 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
         from cpgjax import modelfile
 
         return modelfile.validate(config, source)
-    joints = tuple(config.joints)
-    if not joints:
-        raise ParamsError(f"{source}: field 'joints' must list at least one joint")
-    for j in joints:
-        if not isinstance(j, str) or not j:
-            raise ParamsError(f"{source}: field 'joints' must hold non-empty strings, got {_short(j)}")
-    if len(set(joints)) != len(joints):
-        dup = next(j for j in joints if joints.count(j) > 1)
-        raise ParamsError(f"{source}: field 'joints' names '{dup}' twice")
+    joints = check_joints(config.joints, source)
     n = len(joints)
     p, s = config.params, config.init
     params = CPGParams(
