@@ -52,3 +52,17 @@ def write_job(folder: Path, name: str = "tiny.toml", *, objective="track", metho
     text = TINY_JOB.format(objective=objective, method=method, population=population, iterations=iterations, checkpoint_every=checkpoint_every)
     path.write_text(text + extra)
     return path
+
+
+class Killed(Exception):
+    """Raised by :func:`kill_after`'s callback: a run cut short after an iteration."""
+
+
+def kill_after(n):
+    """A search callback that stops the run after iteration ``n`` (a kill, in-process)."""
+
+    def callback(progress):
+        if progress.iteration == n:
+            raise Killed
+
+    return callback

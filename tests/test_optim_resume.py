@@ -10,19 +10,8 @@ import pytest
 from cpgjax import jobs
 from cpgjax.errors import JobError
 
-from _jobs import write_job
-
-
-class Killed(Exception):
-    pass
-
-
-def _kill_after(n):
-    def callback(progress):
-        if progress.iteration == n:
-            raise Killed
-
-    return callback
+from _jobs import Killed, write_job
+from _jobs import kill_after as _kill_after
 
 
 def _state(folder):

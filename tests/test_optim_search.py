@@ -12,21 +12,10 @@ from cpgjax import jobs
 from cpgjax.errors import JobError
 from cpgjax.optim import auto, stopping
 
-from _jobs import write_job
+from _jobs import Killed, write_job
+from _jobs import kill_after as _kill_after
 
 STOP = "\n[early_stop]\npatience = {patience}\ntolerance = {tolerance}\n"
-
-
-class Killed(Exception):
-    pass
-
-
-def _kill_after(n):
-    def callback(progress):
-        if progress.iteration == n:
-            raise Killed
-
-    return callback
 
 
 def _lines(folder):
