@@ -103,8 +103,20 @@ def _stdout_to_stderr():
         sys.stderr.flush()
         sys.stdout = real
         if on_fd1:
+            # C libraries' stdio buffers (printf into a pipe is fully buffered) would
+            # otherwise be flushed at exit, after fd 1 is the real stdout again.
+            _flush_c_stdio()
             os.dup2(out.fileno(), 1)
             out.close()
+
+
+def _flush_c_stdio() -> None:
+    import ctypes
+
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library to ask (not on glibc/musl/macOS)
+        pass
 
 
 def main(argv: list[str] | None = None) -> int:
