@@ -39,13 +39,12 @@ import json
 import math
 import statistics
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _results import RESULTS, record  # noqa: E402
-from optim_compare import target_of  # noqa: E402
+from optim_compare import run_one, target_of  # noqa: E402
 
 METHODS = ("gradient", "cmaes", "hybrid", "sep_cmaes")
 FRACTIONS = (0.90, 0.95, 0.99)
@@ -172,12 +171,8 @@ def main(argv=None) -> int:
         runs = []
         for seed in a.seeds:
             for method in a.methods:
-                job = jobs.override(base, seed=seed)
                 out = Path(a.out) / f"{base.name}-{method}-s{seed}"
-                t0 = time.perf_counter()
-                o = jobs.run_job(job, out, method=method, force=True, plots=False)
-                total = time.perf_counter() - t0
-                history = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+                o, history, total = run_one(base, method, seed, out, plots=False)
                 runs.append((method, seed, out, o, history, total))
                 print(f"{base.name} {method} seed {seed}: best {o.best_value:.5g} in {total:.0f} s", file=sys.stderr)
         best_any = max(r[3].best_value for r in runs)

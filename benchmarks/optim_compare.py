@@ -58,6 +58,16 @@ def reach(history: list[dict], target: float) -> tuple[int | None, float | None]
     return None, None
 
 
+def run_one(base, method: str, seed: int, out: Path, plots: bool = True):
+    """Run ``base`` with ``method`` and ``seed`` into ``out``: (outcome, log lines, wall s)."""
+    from cpgjax import jobs
+
+    t0 = time.perf_counter()
+    o = jobs.run_job(jobs.override(base, seed=seed), out, method=method, force=True, plots=plots)
+    total = time.perf_counter() - t0
+    return o, [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()], total
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("job")
@@ -82,12 +92,8 @@ def main(argv=None) -> int:
     runs = []
     for seed in a.seeds:
         for method in a.methods:
-            job = jobs.override(base, seed=seed)
             out = Path(a.out) / f"{base.name}-{method}-s{seed}"
-            t0 = time.perf_counter()
-            o = jobs.run_job(job, out, method=method, force=True)
-            total = time.perf_counter() - t0
-            history = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+            o, history, total = run_one(base, method, seed, out)
             runs.append({"method": method, "seed": seed, "out": str(out), "outcome": o, "history": history, "total_s": total})
             print(f"{method} seed {seed}: best {o.best_value:.5g} (start {o.start_value:.5g}) in {total:.0f} s", file=sys.stderr)
 
