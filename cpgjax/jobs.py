@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Callable
 
 from cpgjax import drive as drive_mod
+from cpgjax import feedback as feedback_mod
 from cpgjax import gaits
 from cpgjax import params as params_mod
 from cpgjax.errors import InputError, JobError
@@ -51,6 +52,7 @@ _LIMITS = {
     "off_lo": (0.0, 1.0),
     "off_hi": (0.0, 1.0),
     "width": (0.0, drive_mod.MAX_DRIVE),
+    "gain": (-feedback_mod.MAX_GAIN, feedback_mod.MAX_GAIN),
 }
 
 _TOP = {
@@ -75,6 +77,7 @@ _TOP = {
     "sep_cmaes": dict,
     "early_stop": dict,
     "vary": list,
+    "feedback": list,
 }
 _REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
 # An evaluation longer than an hour of simulated time, or a population past a million,
@@ -350,7 +353,22 @@ def load(path: str | Path) -> Job:
 
 
 def start_config(job: Job) -> CPGConfig:
-    """The start gait: a built-in gait name, or a params file relative to the job file."""
+    """The start gait: a built-in gait name, or a params file relative to the job file;
+    with the job's ``[[feedback]]`` terms (if any) added to it."""
+    config = _start_gait(job)
+    items = job.raw.get("feedback")
+    if items is None:
+        return config
+    if config.params.feedback is not None:
+        raise JobError(f"{job.source}: key 'feedback': the start '{job.start}' has feedback terms already; give them in one place")
+    try:
+        fb = feedback_mod.from_list(items, tuple(config.joints), job.source)
+    except InputError as err:
+        raise JobError(str(err).replace("field 'feedback", "key 'feedback", 1)) from None
+    return params_mod.validate(config.replace(params=config.params._replace(feedback=fb)), job.source)
+
+
+def _start_gait(job: Job) -> CPGConfig:
     if job.start in gaits.GAITS:
         return gaits.hexapod_gait(job.start)
     path = Path(job.folder) / job.start
@@ -371,6 +389,10 @@ def _entry_index(field: str, entry: str, joints: tuple[str, ...], key: str, sour
     if text.startswith("-"):
         sign, text = -1.0, text[1:].strip()
     where = {j: i for i, j in enumerate(joints)}
+    if field == "gain":  # entries name feedback terms, not joints (make_space passes their names)
+        if text not in where:
+            raise JobError(f"{source}: key '{key}' names feedback term '{text}', not one of {', '.join(joints)}")
+        return (where[text],), sign
     if field in _VECTOR:
         if text not in where:
             raise JobError(f"{source}: key '{key}' names joint '{text}', not one of {', '.join(joints)}")
@@ -415,18 +437,26 @@ def make_space(job: Job, start: CPGConfig):
         if v.param in drive_mod.FIELDS and start.params.drive is None:
             raise JobError(f"{job.source}: key '{key}.param' = '{v.param}' is a drive-map coefficient, but the start "
                            f"'{job.start}' has no drive maps (start from a cpgjax.params/2 file with a 'drive' object)")
+        names = joints
+        if v.param == "gain":
+            if start.params.feedback is None:
+                raise JobError(f"{job.source}: key '{key}.param' = 'gain' varies feedback gains, but the start "
+                               f"'{job.start}' has no feedback terms (add [[feedback]] tables or start from a params file with them)")
+            names = start.params.feedback.names
         lim_lo, lim_hi = _LIMITS[v.param]
         if lo < lim_lo or hi > lim_hi:
             raise JobError(f"{job.source}: key '{key}.bounds' [{lo:g}, {hi:g}] leaves the valid range [{lim_lo:g}, {lim_hi:g}] of '{v.param}'")
         if v.entries is None:
             if v.param in _SCALAR:
                 entries = [((), 1.0, v.param)]
+            elif v.param == "gain":
+                entries = [((i,), 1.0, names[i]) for i in range(len(names))]
             elif v.param in _VECTOR:
                 entries = [((i,), 1.0, joints[i]) for i in range(n)]
             else:
                 entries = [((i, j), 1.0, f"{joints[i]}<{joints[j]}") for i in range(n) for j in range(n) if i != j]
         else:
-            entries = [(*_entry_index(v.param, e, joints, f"{key}.entries", job.source), e.strip()) for e in v.entries]
+            entries = [(*_entry_index(v.param, e, names, f"{key}.entries", job.source), e.strip()) for e in v.entries]
         for idx, sign, label in entries:
             if sign < 0 and (-hi < lim_lo or -lo > lim_hi):
                 raise JobError(f"{job.source}: key '{key}.bounds' negated for '{label}' leaves the valid range of '{v.param}'")

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from cpgjax import drive as drive_mod
-from cpgjax import integrate
+from cpgjax import feedback, integrate
 from cpgjax.errors import InputError, ParamsError
 from cpgjax.oscillators import MODELS, is_map
 from cpgjax.params import MAX_STATE, CPGConfig, CPGParams, CPGState, numbers_only
@@ -37,10 +37,13 @@ def _model(model: str):
         raise InputError(f"unknown oscillator model '{model}' (choose from {', '.join(MODELS)})") from None
 
 
-def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase", drive=None) -> CPGState:
+def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase", drive=None,
+         readings=None) -> CPGState:
     """Advance the network by ``dt`` seconds (the model's Params and State pytrees);
     params with drive maps run at ``drive`` (held over the step), params without
-    ignore it.
+    ignore it. ``readings``: (K,) sensor readings, one per feedback term of
+    ``params.feedback`` (held over the step, :mod:`cpgjax.feedback`); None runs open
+    loop (the CPG alone has nothing to sense).
 
     A map model (Rulkov) advances one iteration of its own rule; ``dt`` then only
     labels time, and ``method`` must be the default.
@@ -52,7 +55,11 @@ def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: s
         return m.step(params, state)
     if hasattr(params, "drive"):  # only the phase model has drive maps
         params = drive_mod.at(params, drive)
-    return integrate.get(method)(lambda s: m.derivative(params, s), state, dt)
+    f = functools.partial(m.derivative, params)
+    fb = getattr(params, "feedback", None)
+    if fb is not None and readings is not None:
+        f = feedback.closed(f, fb, readings, params)
+    return integrate.get(method)(f, state, dt)
 
 
 def output(state: CPGState, model: str = "phase"):

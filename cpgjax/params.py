@@ -15,9 +15,10 @@ throughout.
 Params files: ``"format": "cpgjax.params/1"`` holds a network whose omega, R and X
 are constants. ``"cpgjax.params/2"`` may add a ``"drive"`` object: drive maps
 (:mod:`cpgjax.drive`) that make omega, R and X functions of one drive signal, and the
-drive used when a command gives none. A /1 file loads with no drive maps (its meaning
-is unchanged), and a config without drive maps is written as /1, byte for byte what
-earlier versions wrote; one with maps is written as /2.
+drive used when a command gives none, and a ``"feedback"`` list: sensory feedback
+terms (:mod:`cpgjax.feedback`) with their gains. A /1 file loads with neither (its
+meaning is unchanged), and a config without them is written as /1, byte for byte what
+earlier versions wrote; one with either is written as /2.
 
 Index convention (the seed's): ``w[i][j]`` and ``phi[i][j]`` say how oscillator
 ``j`` influences oscillator ``i``.
@@ -35,6 +36,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from cpgjax import drive as drive_mod
+from cpgjax import feedback as feedback_mod
 from cpgjax._io import atomic_write_text
 from cpgjax.errors import ParamsError
 from cpgjax.errors import short_repr as _short
@@ -46,7 +48,7 @@ FORMATS = (FORMAT, FORMAT_DRIVE)
 # Keys a params file may hold; anything else is a typo worth reporting.
 _REQUIRED = ("format", "joints", "omega", "w", "phi", "R", "X", "a_r", "a_x", "T", "init")
 _OPTIONAL = ("name", "meta", "model")  # "model" absent or "phase": this module's fields
-_OPTIONAL_2 = _OPTIONAL + ("drive",)
+_OPTIONAL_2 = _OPTIONAL + ("drive", "feedback")
 _INIT_KEYS = ("phi", "r", "dr", "x", "dx")
 # The params file's "drive" object: the maps' fields plus the default drive. The
 # thresholds and the default are required; a missing *_hi holds the low value (no
@@ -80,6 +82,8 @@ class CPGParams(NamedTuple):
       drive: None, or a :class:`cpgjax.drive.DriveMap` that makes omega, R and X
         functions of a drive signal (omega, R, X are then their values at the low
         threshold). The rollouts evaluate the maps at each step's drive.
+      feedback: None (open loop), or a :class:`cpgjax.feedback.Feedback`: sensory
+        feedback terms and their gains (the simulator's rollout closes the loop).
     """
 
     omega: Any
@@ -90,18 +94,23 @@ class CPGParams(NamedTuple):
     a_r: Any
     a_x: Any
     drive: Any = None
+    feedback: Any = None
 
 
-# Every parameter a job can name: CPGParams' arrays, then the drive maps' (unique names).
-PARAM_FIELDS = CPGParams._fields[:-1]
-NAMES = PARAM_FIELDS + drive_mod.FIELDS
+# Every parameter a job can name: CPGParams' arrays, then the drive maps' (unique
+# names), then the feedback gains ("gain", one entry per feedback term).
+PARAM_FIELDS = CPGParams._fields[:-2]
+NAMES = PARAM_FIELDS + drive_mod.FIELDS + ("gain",)
 
 
 def arrays(params: CPGParams) -> dict[str, Any]:
-    """The parameter arrays by name, the drive maps' included when there are any."""
+    """The parameter arrays by name, the drive maps' and feedback gains included when
+    there are any."""
     out = {f: getattr(params, f) for f in PARAM_FIELDS}
     if params.drive is not None:
         out.update(params.drive._asdict())
+    if getattr(params, "feedback", None) is not None:
+        out["gain"] = params.feedback.gain
     return out
 
 
@@ -112,7 +121,12 @@ def with_arrays(params: CPGParams, **changes) -> CPGParams:
     if maps and params.drive is None:
         raise ParamsError(f"these params have no drive maps to set {', '.join(maps)} in")
     drive = params.drive if not maps else params.drive._replace(**maps)
-    return params._replace(**mine, drive=drive)
+    fb = params.feedback
+    if "gain" in changes:
+        if fb is None:
+            raise ParamsError("these params have no feedback terms to set gains of")
+        fb = feedback_mod.with_gain(fb, changes["gain"])
+    return params._replace(**mine, drive=drive, feedback=fb)
 
 
 class CPGState(NamedTuple):
@@ -243,6 +257,7 @@ def validate(config: CPGConfig, source: str = "params") -> CPGConfig:
         a_r=_array(p.a_r, "a_r", (), source),
         a_x=_array(p.a_x, "a_x", (), source),
         drive=None if p.drive is None else _drive_maps(p.drive, n, joints, source),
+        feedback=None if p.feedback is None else feedback_mod.validate(p.feedback, joints, source),
     )
     init = CPGState(*(_array(getattr(s, k), f"init.{k}", (n,), source) for k in _INIT_KEYS))
     T = _array(config.T, "T", (), source)
@@ -303,7 +318,7 @@ def to_dict(config: CPGConfig) -> dict:
 
         return modelfile.to_dict(config)
     p, s = config.params, config.init
-    out: dict[str, Any] = {"format": FORMAT if p.drive is None else FORMAT_DRIVE}
+    out: dict[str, Any] = {"format": FORMAT if p.drive is None and p.feedback is None else FORMAT_DRIVE}
     if config.name is not None:
         out["name"] = config.name
     out.update(
@@ -321,6 +336,8 @@ def to_dict(config: CPGConfig) -> dict:
     if p.drive is not None:
         out["drive"] = {"default": float(config.default_drive),
                         **{f: np.asarray(getattr(p.drive, f), float).tolist() for f in drive_mod.FIELDS}}
+    if p.feedback is not None:
+        out["feedback"] = feedback_mod.to_list(p.feedback, tuple(config.joints))
     if config.meta is not None:
         out["meta"] = config.meta
     return out
@@ -345,7 +362,8 @@ def from_dict(data: Any, source: str = "params") -> CPGConfig:
     optional = _OPTIONAL if fmt == FORMAT else _OPTIONAL_2
     for key in data:
         if key not in _REQUIRED and key not in optional:
-            hint = f" ({FORMAT} has no drive maps: use \"{FORMAT_DRIVE}\")" if key == "drive" else ""
+            what = {"drive": "drive maps", "feedback": "feedback terms"}.get(key)
+            hint = f" ({FORMAT} has no {what}: use \"{FORMAT_DRIVE}\")" if what else ""
             raise ParamsError(f"{source}: unknown field '{key}'{hint}")
     for key in _REQUIRED:
         if key not in data:
@@ -363,9 +381,12 @@ def from_dict(data: Any, source: str = "params") -> CPGConfig:
     if not isinstance(joints, list):
         raise ParamsError(f"{source}: field 'joints' must be a list of names")
     maps, default = (None, None) if "drive" not in data else _drive_from_dict(data["drive"], data, source)
+    fb = None
+    if "feedback" in data:
+        fb = feedback_mod.from_list(data["feedback"], check_joints(joints, source), source)
     config = CPGConfig(
         joints=tuple(joints),
-        params=CPGParams(*(data[k] for k in PARAM_FIELDS), drive=maps),
+        params=CPGParams(*(data[k] for k in PARAM_FIELDS), drive=maps, feedback=fb),
         init=CPGState(*(init[k] for k in _INIT_KEYS)),
         T=data["T"],
         name=data.get("name"),

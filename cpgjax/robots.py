@@ -86,6 +86,13 @@ class Robot:
       gait_fn: name -> CPGConfig for those gaits.
       fall_up_z: the torso counts as fallen when its up axis' z component drops below.
       description: one line for people.
+      feet: geom names of the feet, which ``contact`` feedback reads (cpgjax.feedback).
+      imu: site name of the IMU, which ``imu`` feedback reads (roll, pitch); None: none.
+      light_sensors: site names of light sensors (``light`` feedback; each looks along
+        its site's x axis).
+      light: site name of the light source those sensors see; None: no light.
+      light_distance: m, the distance at which a sensor facing the light reads 1/2
+        (intensity falls off as 1 / (1 + (d / light_distance)^2)).
     """
 
     name: str
@@ -96,6 +103,11 @@ class Robot:
     gait_fn: Callable[[str], CPGConfig]
     fall_up_z: float = 0.5
     description: str = ""
+    feet: tuple[str, ...] = ()
+    imu: str | None = None
+    light_sensors: tuple[str, ...] = ()
+    light: str | None = None
+    light_distance: float = 1.0
 
     @property
     def oscillators(self) -> tuple[str, ...]:
@@ -115,6 +127,30 @@ class Robot:
         actuator and only couple (the seed's "additional oscillators")."""
         return tuple(config.joints[len(self.joints):])
 
+    def feedback_names(self, sensor: str) -> tuple[str, ...]:
+        """What a feedback spec's ``source`` may name for ``sensor`` on this robot."""
+        from cpgjax import feedback
+
+        if sensor == "contact":
+            return self.feet
+        if sensor == "joint":
+            return self.oscillators
+        if sensor == "imu":
+            return feedback.IMU_AXES if self.imu else ()
+        if sensor == "light":
+            return self.light_sensors if self.light else ()
+        return ()
+
+    def check_feedback(self, config: CPGConfig) -> None:
+        """Every feedback source names something this robot has (before any compile)."""
+        fb = getattr(config.params, "feedback", None)
+        for spec in () if fb is None else fb.specs:
+            have = self.feedback_names(spec.sensor)
+            for name, _ in spec.sources():
+                if name not in have:
+                    what = f"choose from {', '.join(have)}" if have else f"the robot has no {spec.sensor} sensors"
+                    raise InputError(f"feedback '{spec.name}': robot '{self.name}' has no {spec.sensor} source '{name}' ({what})")
+
     def check_config(self, config: CPGConfig) -> None:
         """A params file must name this robot's oscillators first, in this order; any
         oscillators after them are hidden (they couple, drive no actuator). The MJX
@@ -124,6 +160,7 @@ class Robot:
             raise InputError(f"params file is for model '{model}': the robot simulation runs the phase model only")
         joints, mine = tuple(config.joints), self.oscillators
         if joints[: len(mine)] == mine:
+            self.check_feedback(config)
             return
         early = [j for j in joints[: len(mine)] if j not in mine]  # hidden ones placed among the robot's
         missing = [j for j in mine if j not in joints]
@@ -151,6 +188,8 @@ HEXAPOD3 = Robot(
     gaits=gaits.GAITS,
     gait_fn=gaits.hexapod_gait,
     description="the seed's 3-servo micro hexapod (Thingiverse thing:5156), SG90-class servos",
+    feet=("foot_lf", "foot_lb", "foot_rf", "foot_rb", "foot_ml", "foot_mr"),
+    imu="imu",
 )
 
 ROBOTS: dict[str, Robot] = {HEXAPOD3.name: HEXAPOD3}

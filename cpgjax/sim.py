@@ -43,7 +43,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from cpgjax import drive as drive_mod
-from cpgjax import network, objectives, robots
+from cpgjax import network, objectives, robots, sensors
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
@@ -323,7 +323,8 @@ def rollout(
 ):
     """Run CPG and physics together for ``n_steps`` CPG steps.
 
-    Each step: add the event kick to the CPG state, take one Euler CPG step (the
+    Each step: add the event kick to the CPG state, read the sensors of any feedback
+    terms (``params.feedback``, :mod:`cpgjax.feedback`), take one Euler CPG step (the
     seed's order: the set-point sent is the updated state's output), map it to the
     actuators, apply the push, run ``plant.substeps`` physics steps.
 
@@ -373,6 +374,9 @@ def rollout(
             d, p = dry(d.replace(xfrc_applied=base + media.xfrc(medium, model, d)), _)
             return d.replace(xfrc_applied=base), p
 
+    fb = getattr(params, "feedback", None)
+    read = None if fb is None else sensors.reader(plant, fb.specs)
+
     def body(carry, xs):
         state, d = carry
         level = None
@@ -380,7 +384,10 @@ def rollout(
             kick, push, level = xs
             state = jax.tree.map(jnp.add, state, kick)
             d = d.replace(xfrc_applied=d.xfrc_applied.at[plant.torso].set(push))
-        state = network.step(params, state, T, drive=level)
+        # Closed loop: the sensors read the data the last substep left (one CPG step
+        # of latency, as a board reading its sensors before the update has).
+        readings = None if read is None else read(model, d)
+        state = network.step(params, state, T, drive=level, readings=readings)
         theta = network.output(state)
         ctrl = controls(plant, theta)
         d = d.replace(ctrl=ctrl)
