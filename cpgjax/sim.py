@@ -610,6 +610,8 @@ def make_objective(
 
     f.physics_steps = n_starts * n_steps * plant.substeps
     f.plant = plant
+    # What with_shifts runs (for callers that want per-start metrics of the same protocol).
+    f.init, f.n_steps, f.n_warm, f.events = init, n_steps, n_warm, events
     # The starts as a traced argument: a jitted caller that passes ``f.shifts`` to
     # ``f.with_shifts`` compiles one program for every seed (``f`` itself bakes them in
     # as constants, so each seed is a new program).
