@@ -196,3 +196,12 @@ def test_job_feedback_errors_name_the_key(text, message):
         job = jobs.loads(text, "j.toml")
         jobs.make_space(job, jobs.start_config(job))
     assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_exporter_refuses_feedback_until_the_firmware_has_it(fwd, tmp_path):
+    from cpgjax.errors import ExportError
+    from cpgjax.export import export
+
+    with pytest.raises(ExportError, match=r"^gait 'fwd': feedback terms are not exported yet"):
+        export([_with(fwd, _items()[:1])], tmp_path / "out", names=["fwd"])
+    assert not (tmp_path / "out").exists()
