@@ -205,3 +205,57 @@ def test_exporter_refuses_feedback_until_the_firmware_has_it(fwd, tmp_path):
     with pytest.raises(ExportError, match=r"^gait 'fwd': feedback terms are not exported yet"):
         export([_with(fwd, _items()[:1])], tmp_path / "out", names=["fwd"])
     assert not (tmp_path / "out").exists()
+
+
+LAMP_XML = """
+<mujoco>
+  <worldbody>
+    <geom name="floor" type="plane" size="5 5 0.1"/>
+    <site name="lamp" pos="2 0 0.1"/>
+    <body name="torso" pos="0 0 0.1">
+      <freejoint/>
+      <geom name="hull" type="box" size="0.1 0.05 0.02" mass="1"/>
+      <site name="imu"/>
+      <site name="eye_front" pos="0.1 0 0"/>
+      <site name="eye_back" pos="-0.1 0 0" euler="0 0 180"/>
+      <body name="fin" pos="0.1 0 0">
+        <joint name="fin" type="hinge" axis="0 0 1" range="-1 1"/>
+        <geom name="foot" type="sphere" size="0.01" mass="0.1"/>
+      </body>
+    </body>
+  </worldbody>
+  <contact><pair geom1="foot" geom2="floor"/></contact>
+  <actuator><position name="fin" joint="fin" kp="1"/></actuator>
+</mujoco>
+"""
+
+
+def test_sensor_readers_on_a_small_model():
+    """light: 1/2 facing the lamp at light_distance, 0 facing away; imu: the roll a
+    rotation gives; joint: the angle in set-point units (sign and offset undone)."""
+    import mujoco
+    from mujoco import mjx
+
+    from cpgjax import sensors, sim
+
+    robot = robots.Robot("lamp_box", "none.xml", (robots.JointMap("fin", "fin", sign=-1.0, offset=0.2),), "torso", (),
+                         lambda name: None, feet=("foot",), imu="imu", light_sensors=("eye_front", "eye_back"),
+                         light="lamp", light_distance=1.9)
+    plant = sim.plant_from_model(robot, mujoco.MjModel.from_xml_string(LAMP_XML), T=0.01)
+    specs = tuple(feedback.Spec(f"s{k}", sensor, src, 0, "frequency") for k, (sensor, src) in enumerate([
+        ("light", ("eye_front",)), ("light", ("eye_back",)), ("light", ("eye_front", "-eye_back")),
+        ("imu", ("roll",)), ("imu", ("pitch",)), ("joint", ("fin",)), ("contact", ("foot",))]))
+    read = sensors.reader(plant, specs)
+    roll = 0.3
+    q = np.array(plant.mj_model.qpos0)
+    q[3:7] = [np.cos(roll / 2), np.sin(roll / 2), 0, 0]  # about x
+    q[7] = 0.5
+    m = plant.mjx_model
+    s = np.asarray(jax.jit(lambda q: read(m, mjx.kinematics(m, mjx.make_data(m).replace(qpos=q))))(jnp.asarray(q, jnp.float32)))
+    # Rolled about x, the eyes still look along +-x at a lamp 1.9 m ahead (the 0.1 m offsets
+    # of the eyes move them along x only): front cos 1 at 1.9 m, back cos -1 at 2.1 m.
+    np.testing.assert_allclose(s[:3], [0.5, 0.0, 0.5], atol=1e-5)
+    np.testing.assert_allclose(s[3:6], [roll, 0.0, (0.5 - 0.2) * -1.0], atol=1e-5)
+    assert s[6] == 0.0  # no solve yet: no contact force
+    with pytest.raises(InputError, match="has no light source 'eye_side'"):
+        sensors.reader(plant, (feedback.Spec("x", "light", ("eye_side",), 0, "frequency"),))

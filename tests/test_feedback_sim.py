@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from cpgjax import feedback, jobs, robots, sim
+from cpgjax import feedback, jobs, network, robots, sim
 from cpgjax.optim import objective
 
 JOB = ROOT / "optimize" / "hexapod-forward-tegotae.toml"
@@ -49,7 +49,7 @@ def runs(job):
 
     def tiny(g):  # torso x after TINY steps from a standing start: through contact forces and physics
         state = f.init
-        data = sim.initial_data(f.plant, sim.network.output(state))
+        data = sim.initial_data(f.plant, network.output(state))
         return sim.rollout(f.plant, gained(g), state, data, TINY, remat=False)[2].pos[-1, 0]
 
     # Two programs: the open loop, and the closed loop at a traced gain (run at 0 and
@@ -64,8 +64,8 @@ def runs(job):
 
     zero, _ = jax.device_get(closed_loop(jnp.float32(0.0), f.shifts))
     tuned, (value, tangent) = jax.device_get(closed_loop(jnp.float32(g0), f.shifts))
-    return dict(open=jax.device_get(open_loop(f.shifts)), zero=zero, tuned=tuned, value=np.asarray(value),
-                tangent=np.asarray(tangent), gain=g0)
+    return {"open": jax.device_get(open_loop(f.shifts)), "zero": zero, "tuned": tuned, "value": np.asarray(value),
+            "tangent": np.asarray(tangent), "gain": g0}
 
 
 def test_zero_gain_closed_loop_is_the_open_loop_bit_for_bit(runs):
