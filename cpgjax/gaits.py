@@ -22,6 +22,7 @@ Decisions where the seed is wrong or silent (see docs in the README):
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -52,16 +53,25 @@ _HEXAPOD_TABLE: dict[str, tuple[dict[tuple[int, int], tuple[float, float]], tupl
     ),
 }
 
-GAITS = tuple(_HEXAPOD_TABLE)
+GAITS = tuple(_HEXAPOD_TABLE)  # the seed's table: three oscillators, no drive maps
+
+# Tuned gaits shipped as params files (cpgjax/data/NAME.json): name -> description.
+# ``drive``: one parameter set, four oscillators (one hidden) with drive maps; it turns
+# clockwise in place at d = 1 and walks forward at d = 3 (docs/cpg.md, "The drive gait").
+_FILED = {"drive": "turn clockwise at drive 1, walk forward at drive 3 (one parameter set, drive maps, one hidden oscillator)"}
+BUILTIN = GAITS + tuple(_FILED)
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def describe(name: str) -> str:
+    if name in _FILED:
+        return _FILED[name]
     return _HEXAPOD_TABLE[_check(name)][2]
 
 
 def _check(name: str) -> str:
     if name not in _HEXAPOD_TABLE:
-        raise InputError(f"unknown gait '{name}' (choose from {', '.join(GAITS)})")
+        raise InputError(f"unknown gait '{name}' (choose from {', '.join(BUILTIN)})")
     return name
 
 
@@ -91,7 +101,14 @@ def locked_phases(name: str) -> np.ndarray:
 
 
 def hexapod_gait(name: str, omega: float = DEFAULT_OMEGA, T: float = DEFAULT_T) -> CPGConfig:
-    """A whole params file for a built-in gait: params, locked phases, robot at rest."""
+    """A whole params file for a built-in gait: params, locked phases, robot at rest.
+    A filed gait (``drive``) is its file as tuned: ``omega`` and ``T`` must stay default."""
+    if name in _FILED:
+        from cpgjax import params
+
+        if omega != DEFAULT_OMEGA or T != DEFAULT_T:
+            raise InputError(f"gait '{name}' is a tuned params file: its frequencies and step are its own")
+        return params.load(DATA / f"{name}.json")
     n = len(HEXAPOD_JOINTS)
     z = np.zeros(n)
     init = CPGState(phi=locked_phases(name), r=z, dr=z, x=z, dx=z)

@@ -75,8 +75,10 @@ _TOP = {
     "sep_cmaes": dict,
     "early_stop": dict,
     "vary": list,
+    "levels": list,
+    "transition": dict,
 }
-_REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
+_REQUIRED = ("robot", "objective", "horizon", "budget", "vary")  # objective: unless every [[levels]] names its own
 # An evaluation longer than an hour of simulated time, or a population past a million,
 # is a unit or typing mistake; either would also exhaust memory before the first step.
 MAX_HORIZON = 3600.0  # s
@@ -104,6 +106,12 @@ _EARLY_STOP = {"patience": int, "tolerance": float}
 CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam", "sep_cmaes": "reparam"}
 _RANDOM: dict[str, type] = {"population": int}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
+# Jobs over several drive levels (params with drive maps): each [[levels]] is a term
+# weight x objective at a constant drive; [transition] ramps the drive from one level to
+# another in `ramp` s and scores the `horizon` s after the ramp.
+_LEVEL = {"drive": float, "objective": str, "weight": float, "options": dict}
+_TRANSITION = {"from": float, "to": float, "ramp": float, "horizon": float, "objective": str, "weight": float, "options": dict}
+MAX_LEVELS = 16  # terms of one job; each is a rollout per evaluation
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,6 +147,7 @@ class Job:
     vary: tuple[VarySpec, ...]
     raw: dict
     folder: str  # the job file's folder, for relative paths
+    terms: tuple = ()  # cpgjax.optim.objective.Term of [[levels]] and [transition]; () for one objective
 
 
 # --------------------------------------------------------------------------- parsing
@@ -211,7 +220,7 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     """Validate a job given as the table a job file parses to."""
     _check_table(raw, _TOP, source)
     for key in _REQUIRED:
-        if key not in raw:
+        if key not in raw and not (key == "objective" and "levels" in raw):
             raise JobError(f"{source}: missing key '{key}'")
     budget = raw["budget"]
     _check_table(budget, _BUDGET, source, "budget.")
@@ -240,11 +249,12 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     except InputError:
         raise JobError(f"{source}: key 'seed' must be an integer from 0 to {MAX_SEED}, got {_short(raw['seed'])}") from None
     name = raw.get("name", Path(source).stem)
+    terms = _terms(raw, source)
     job = Job(
         source=source,
         name=name,
         robot=raw["robot"],
-        objective=raw["objective"],
+        objective=raw["objective"] if "objective" in raw else " + ".join(t.label for t in terms),
         start=raw.get("start", "forward"),
         horizon=float(_positive(raw["horizon"], "horizon", source)),
         method=method,
@@ -262,6 +272,7 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         vary=_vary(raw["vary"], source),
         raw=raw,
         folder=folder,
+        terms=terms,
     )
     from cpgjax.optim.gradient import OPTIMIZERS, SCHEDULES
     from cpgjax.optim.space import MODES
@@ -285,6 +296,72 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         if key in grad:
             _positive(grad[key], f"gradient.{key}", source)
     return job
+
+
+def _drive_value(value: float, key: str, source: str) -> float:
+    if abs(value) > drive_mod.MAX_DRIVE:
+        raise JobError(f"{source}: key '{key}' = {value:g} is beyond +-{drive_mod.MAX_DRIVE:g} (drive units)")
+    return float(value)
+
+
+def _terms(raw: dict, source: str) -> tuple:
+    """[[levels]] and [transition] as objective terms (cpgjax.optim.objective.Term)."""
+    from cpgjax.optim.objective import Term
+
+    levels = raw.get("levels")
+    if levels is None:
+        if "transition" in raw:
+            raise JobError(f"{source}: key 'transition' needs [[levels]] (the drive levels it ramps between)")
+        return ()
+    if not levels or len(levels) > MAX_LEVELS:
+        raise JobError(f"{source}: key 'levels' must list from 1 to {MAX_LEVELS} drive levels ([[levels]] tables), got {len(levels)}")
+    horizon = float(raw["horizon"])
+    terms, seen = [], set()
+    for k, item in enumerate(levels):
+        key = f"levels[{k}]"
+        if not isinstance(item, dict):
+            raise JobError(f"{source}: key '{key}' must be a table ([[levels]])")
+        _check_table(item, _LEVEL, source, f"{key}.")
+        if "drive" not in item:
+            raise JobError(f"{source}: missing key '{key}.drive' (the drive level this term runs at)")
+        d = _drive_value(item["drive"], f"{key}.drive", source)
+        if d in seen:
+            raise JobError(f"{source}: key '{key}.drive' = {d:g} is listed twice in 'levels'")
+        seen.add(d)
+        objective = item.get("objective", raw.get("objective"))
+        if objective is None:
+            raise JobError(f"{source}: missing key '{key}.objective' (or a top-level 'objective' for every level)")
+        weight = item.get("weight", 1.0)
+        if weight <= 0:
+            raise JobError(f"{source}: key '{key}.weight' must be > 0 (pick the objective's sign, e.g. backward), got {weight:g}")
+        terms.append(Term(f"d={d:g} {objective}", float(weight), objective, horizon, drive_mod.constant_command(d),
+                          0.0, item.get("options", {})))
+    table = raw.get("transition")
+    if table is not None:
+        _check_table(table, _TRANSITION, source, "transition.")
+        if "ramp" not in table:
+            raise JobError(f"{source}: missing key 'transition.ramp' (seconds the drive takes from 'from' to 'to')")
+        ramp = _positive(table["ramp"], "transition.ramp", source)
+        if ramp > MAX_HORIZON:
+            raise JobError(f"{source}: key 'transition.ramp' = {ramp:g} s is more than {MAX_HORIZON:g} s")
+        lo = _drive_value(table.get("from", terms[0].drive.values[0]), "transition.from", source)
+        hi = _drive_value(table.get("to", terms[-1].drive.values[0]), "transition.to", source)
+        if lo == hi:
+            raise JobError(f"{source}: key 'transition': 'from' and 'to' are both {lo:g}; a transition changes the drive")
+        after = _positive(table.get("horizon", horizon), "transition.horizon", source)
+        if after > MAX_HORIZON:
+            raise JobError(f"{source}: key 'transition.horizon' = {after:g} s is more than {MAX_HORIZON:g} s of simulated time")
+        same = [t.objective for t in terms if t.drive.values[0] == hi]
+        objective = table.get("objective", same[0] if same else raw.get("objective"))
+        if objective is None:
+            raise JobError(f"{source}: missing key 'transition.objective' (no level at drive {hi:g} to take it from)")
+        weight = table.get("weight", 1.0)
+        if weight <= 0:
+            raise JobError(f"{source}: key 'transition.weight' must be > 0, got {weight:g}")
+        cmd = drive_mod.command([0.0, ramp], [lo, hi], "transition")
+        terms.append(Term(f"{lo:g}->{hi:g} in {ramp:g} s, then {objective}", float(weight), objective, float(ramp + after),
+                          cmd, float(ramp), table.get("options", {})))
+    return tuple(terms)
 
 
 def _check_hybrid(table: dict, source: str) -> None:
@@ -351,11 +428,11 @@ def load(path: str | Path) -> Job:
 
 def start_config(job: Job) -> CPGConfig:
     """The start gait: a built-in gait name, or a params file relative to the job file."""
-    if job.start in gaits.GAITS:
+    if job.start in gaits.BUILTIN:
         return gaits.hexapod_gait(job.start)
     path = Path(job.folder) / job.start
     if not path.exists():
-        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.GAITS)}) nor a file")
+        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.BUILTIN)}) nor a file")
     try:
         config = params_mod.load(path)
     except InputError as err:
@@ -512,7 +589,13 @@ def build(job: Job):
 
     start = start_config(job)
     space = make_space(job, start)
-    objective = objectives.build(job.robot, job.objective, job.horizon, start, job.options, job.seed, job.source)
+    if job.terms:
+        if start.params.drive is None:
+            raise JobError(f"{job.source}: key 'levels' needs a start with drive maps, but '{job.start}' has none "
+                           "(start from a cpgjax.params/2 file with a 'drive' object)")
+        objective = objectives.build_terms(job.robot, job.terms, start, job.options, job.seed, job.source)
+    else:
+        objective = objectives.build(job.robot, job.objective, job.horizon, start, job.options, job.seed, job.source)
     return start, space, objective
 
 

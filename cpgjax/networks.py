@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from cpgjax import drive as drive_mod
+from cpgjax import gaits
 from cpgjax.errors import InputError
 from cpgjax.params import CPGConfig, CPGParams, CPGState, validate
 
@@ -101,3 +102,45 @@ def salamander_drive(default: float = 2.0, T: float = 0.01) -> CPGConfig:
                               X_hi=np.zeros(n), off_lo=np.ones(n), off_hi=np.ones(n), width=np.float64(0.0))
     config = lo.replace(params=lo.params._replace(drive=maps), default_drive=float(default), name="salamander_drive")
     return validate(config, "salamander_drive")
+
+
+# --------------------------------------------------------------------------- the hexapod's drive network
+
+HEXAPOD_DRIVE_JOINTS = ("middle", "left", "right", "q")
+
+
+def hexapod_drive(w_forward: float = 10.0, w_turn: float = 8.0, w_follow: float = 5.0, R_q: float = 1.0,
+                  skew: float = 0.15, gain: float = 6.0, d_lo: float = 1.0, d_hi: float = 2.0) -> CPGConfig:
+    """The start of ``optimize/hexapod-drive.toml``: the seed's three oscillators plus a
+    hidden one, ``q``, whose amplitude the drive turns down; couplings and biases do not
+    depend on the drive.
+
+    The right oscillator is pulled by the middle towards the forward gait's pattern
+    (right a quarter cycle ahead of the middle, weight ``w_forward``) and by ``q``, which
+    follows the middle in phase, towards the cw pattern (a quarter cycle behind,
+    ``w_turn``). The pulls are nearly opposite, and each scales with its source's
+    amplitude (phase model: ``w_ij r_j``): while q's amplitude ``R_q`` (drive <= d_lo)
+    makes ``w_turn R_q`` exceed ``w_forward`` times the middle's 0.21 rad, the right locks
+    on the cw pattern; as the drive rises to d_hi q's amplitude falls to 0, and the
+    right slides to the forward pattern. ``skew`` (rad) keeps the two targets off exact
+    opposition, so the turning lock is not the forward one's unstable point (from which
+    the right would leave only by noise). ``gain`` (a_r = a_x) sets how fast q's amplitude
+    follows the drive (time constant 2 / gain s). The left follows the middle as the seed."""
+    fwd = gaits.hexapod_gait("forward")
+    n = len(HEXAPOD_DRIVE_JOINTS)
+    w, phi = np.zeros((n, n)), np.zeros((n, n))
+    w[1, 0], phi[1, 0] = fwd.params.w[1, 0], fwd.params.phi[1, 0]   # left <- middle, as the seed
+    w[2, 0], phi[2, 0] = w_forward, -math.pi / 2                    # right <- middle: forward pattern
+    w[2, 3], phi[2, 3] = w_turn, math.pi / 2 + skew                 # right <- q: cw pattern
+    w[3, 0] = w_follow                                              # q <- middle, in phase
+    omega = np.full(n, gaits.DEFAULT_OMEGA)
+    R = np.concatenate([fwd.params.R, [R_q]])
+    R_hi = np.concatenate([fwd.params.R, [0.0]])
+    maps = drive_mod.DriveMap(d_lo=np.full(n, d_lo), d_hi=np.full(n, d_hi), omega_hi=omega.copy(), R_hi=R_hi,
+                              X_hi=np.zeros(n), off_lo=np.zeros(n), off_hi=np.zeros(n), width=np.float64(0.0))
+    p = CPGParams(omega=omega, w=w, phi=phi, R=R, X=np.zeros(n), a_r=np.float64(gain), a_x=np.float64(gain), drive=maps)
+    z = np.zeros(n)
+    # phases on the cw pattern (the right a little behind it, as skew has it lock)
+    init = CPGState(phi=np.array([0.0, -math.pi / 2, -math.pi / 2 - skew, 0.0]), r=z, dr=z, x=z, dx=z)
+    return validate(CPGConfig(HEXAPOD_DRIVE_JOINTS, p, init, gaits.DEFAULT_T, name="hexapod_drive", default_drive=d_lo),
+                    "hexapod_drive")

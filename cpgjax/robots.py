@@ -148,7 +148,7 @@ HEXAPOD3 = Robot(
         JointMap("right", "right", sign=1.0),
     ),
     torso="torso",
-    gaits=gaits.GAITS,
+    gaits=gaits.BUILTIN,
     gait_fn=gaits.hexapod_gait,
     description="the seed's 3-servo micro hexapod (Thingiverse thing:5156), SG90-class servos",
 )

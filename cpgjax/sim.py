@@ -549,6 +549,7 @@ def make_objective(
     unroll: int = 1,
     pushes: Sequence[Push] = (),
     drive: drive_mod.Command | None = None,
+    score_from: float = 0.0,
     dtype=jnp.float32,
 ):
     """``f(params) -> scalar``: the mean over ``n_starts`` starts of the named objective
@@ -569,6 +570,9 @@ def make_objective(
         tuned with them has to keep walking when pushed.
       drive: the drive command (params with drive maps; time from the end of the
         warm-up). Params without maps take none.
+      score_from: seconds (from the end of the warm-up) before the metrics start: the
+        objective scores only what the robot does after it (a job's transition term,
+        which ramps the drive first), though the rollout runs all of ``seconds``.
       dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
 
     Returns:
@@ -585,6 +589,9 @@ def make_objective(
     if n_starts < 1:
         raise InputError(f"n_starts must be >= 1, got {n_starts}")
     n_warm = _whole_steps(warmup, T, "warmup")
+    k0 = _whole_steps(score_from, T, "score_from")
+    if k0 >= n_steps:
+        raise InputError(f"score_from = {score_from:g} s leaves nothing of the {seconds:g} s rollout to score")
     init = default_init(robot, objective) if init is None else init
     init = CPGState(*(jnp.asarray(a, dtype) for a in init))
     shifts = phase_shifts(seed, n_starts, dtype)
@@ -595,7 +602,7 @@ def make_objective(
     def with_shifts(params: CPGParams, start_shifts):
         outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
                           events, remat=remat, chunk=chunk, truncate=truncate, unroll=unroll)
-        m = batch_metrics(plant, outs)
+        m = batch_metrics(plant, window(outs, k0) if k0 else outs)
         return jnp.mean(pick(m))
 
     def f(params: CPGParams):
@@ -694,6 +701,14 @@ def _diverged_starts(outs: SimOut) -> int:
     return int(np.sum(~ok))
 
 
+def window(outs: SimOut, k0: int, k1: int | None = None) -> SimOut:
+    """Batched outputs (leading axis: starts) of CPG steps k0..k1 only: pos, heading
+    and up_z keep their sample before step k0 (index 0 is the start)."""
+    end = None if k1 is None else k1 + 1
+    return SimOut(*(a[:, k0:end] if f in ("pos", "heading", "up_z") else a[:, k0:k1]
+                    for f, a in zip(SimOut._fields, outs)))
+
+
 def segment_metrics(plant: Plant, drive: drive_mod.Command, outs: SimOut, seconds: float) -> list[dict]:
     """Means over starts of the metrics of each stretch between the command's breakpoints
     (and the run's start and end); ``fell`` is whether any start fell in it."""
@@ -703,10 +718,7 @@ def segment_metrics(plant: Plant, drive: drive_mod.Command, outs: SimOut, second
         k0, k1 = round(t0 / plant.T), round(t1 / plant.T)
         if k1 <= k0:
             continue
-        # pos, heading and up_z hold n + 1 samples (index 0 the start), the rest n steps.
-        part = SimOut(*(a[:, k0 : k1 + 1] if f in ("pos", "heading", "up_z") else a[:, k0:k1]
-                        for f, a in zip(SimOut._fields, outs)))
-        per = batch_metrics(plant, part)
+        per = batch_metrics(plant, window(outs, k0, k1))
         row = {"t0": t0, "t1": t1, "d0": float(drive.at(t0)), "d1": float(drive.at(t1))}
         row.update({k: float(np.mean(np.asarray(v, float))) for k, v in per.items() if k != "fell"})
         row["fell_fraction"] = float(np.mean(np.asarray(per["fell"], float)))

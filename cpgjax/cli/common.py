@@ -29,7 +29,7 @@ def positive_float(text: str) -> float:
 def add_source(parser: argparse.ArgumentParser) -> None:
     """--gait NAME | --params FILE, exactly one."""
     group = parser.add_mutually_exclusive_group(required=True)
-    group.add_argument("--gait", metavar="NAME", help=f"a built-in gait ({', '.join(gaits.GAITS)})")
+    group.add_argument("--gait", metavar="NAME", help=f"a built-in gait ({', '.join(gaits.BUILTIN)})")
     group.add_argument("--params", metavar="FILE", help="a params file (cpgjax.params/1 or /2 JSON)")
 
 

@@ -9,7 +9,7 @@ EXAMPLE = "cpgjax gait forward --json > forward.json"
 
 def add_parser(sub):
     p = sub.add_parser("gait", help="print a built-in gait as a params file")
-    p.add_argument("name", metavar="NAME", help=f"one of {', '.join(gaits.GAITS)}")
+    p.add_argument("name", metavar="NAME", help=f"one of {', '.join(gaits.BUILTIN)}")
     p.add_argument("--json", action="store_true", help="print the params file (JSON); the default")
     return p
 

@@ -68,7 +68,7 @@ def run(args) -> int:
     switches = []
     for text in args.switch:
         t, what = _switch(text)
-        other = gaits.hexapod_gait(what) if what in gaits.GAITS else params.load(what)
+        other = gaits.hexapod_gait(what) if what in gaits.BUILTIN else params.load(what)
         if other.joints != config.joints:
             raise InputError(f"--switch {what}: joints {list(other.joints)} differ from {list(config.joints)}")
         if other.model != config.model:

@@ -16,7 +16,7 @@ Robots:
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping, NamedTuple
+from typing import Any, Callable, Mapping, NamedTuple, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -24,8 +24,9 @@ import numpy as np
 
 from cpgjax import drive as drive_mod
 from cpgjax import gaits, network
+from cpgjax import objectives as objectives_mod
 from cpgjax.errors import InputError, JobError, short_repr
-from cpgjax.params import MAX_OMEGA, PARAM_FIELDS, CPGConfig, CPGParams
+from cpgjax.params import MAX_OMEGA, PARAM_FIELDS, CPGConfig, CPGParams, CPGState
 
 
 class Objective(NamedTuple):
@@ -83,30 +84,49 @@ def _cpg_options(options: Mapping[str, Any], source: str) -> tuple[str, float]:
     return gait, float(omega)
 
 
-def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, source: str = "job") -> Objective:
-    """A CPG-only objective over ``horizon`` seconds from ``start``'s initial state."""
+def _cpg_theta(p: CPGParams, init: CPGState, T: float, levels):
+    """Set-points at the start and after each of ``len(levels)`` CPG steps, step k at
+    drive ``levels[k]`` (as network.rollout's theta)."""
+    def body(state, d):
+        new = network.step(p, state, T, drive=d)
+        return new, network.output(new)
+
+    theta = jax.lax.scan(body, init, jnp.asarray(levels, jnp.asarray(p.omega).dtype))[1]
+    return jnp.concatenate([network.output(init)[None], theta])
+
+
+def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, source: str = "job",
+                  drive: drive_mod.Command | None = None, score_from: float = 0.0) -> Objective:
+    """A CPG-only objective over ``horizon`` seconds from ``start``'s initial state, at
+    ``drive`` (default the start's default drive; params with maps only), scoring the
+    steps from ``score_from`` seconds on."""
     gait, omega = _cpg_options(options, source)
     target = gaits.hexapod_gait(gait, omega=omega, T=start.T)
     n_steps = max(int(round(horizon / start.T)), 1)
+    k0 = min(int(round(score_from / start.T)), n_steps - 1)
+    if drive is None and start.default_drive is not None:
+        drive = drive_mod.constant_command(start.default_drive)
+    levels = np.zeros(n_steps) if drive is None else drive_mod.per_step(drive, n_steps, start.T)
+    where = "" if drive is None else f" at drive {drive}"
     if objective == "track":
         init = jax.tree.map(jnp.asarray, start.init)
         ref = network.rollout(target.params, init, start.T, n_steps).theta
 
         def fn(p: CPGParams):
-            p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
-            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta
-            return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
+            theta = _cpg_theta(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, levels)
+            return -jnp.mean((theta[k0:] - ref[k0:].astype(theta.dtype)) ** 2)
 
-        return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s", unit="rad²")
+        return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s{where}", unit="rad²")
     if objective == "quadratic":
         ref_p = target.params
+        level = float(levels[-1])
 
         def fn(p: CPGParams):
-            p = drive_mod.at(p, start.default_drive)
+            p = drive_mod.at(p, level) if p.drive is not None else p
             return -sum(jnp.sum((jnp.asarray(getattr(p, f)) - jnp.asarray(getattr(ref_p, f), jnp.result_type(getattr(p, f)))) ** 2)
                         for f in PARAM_FIELDS)
 
-        return Objective(fn, 1, f"squared distance to the '{gait}' gait's parameters at {omega:g} rad/s")
+        return Objective(fn, 1, f"squared distance to the '{gait}' gait's parameters at {omega:g} rad/s{where}")
     raise JobError(f"{source}: key 'objective' = '{objective}' is not one of robot 'cpg''s ({', '.join(CPG_OBJECTIVES)})")
 
 
@@ -169,8 +189,11 @@ def _blame(err: InputError) -> str:
     return "options"
 
 
-def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any], seed: int, source: str) -> Objective:
-    """The simulator's objective for a robot of the registry (``cpgjax.robots``, ``cpgjax.sim``)."""
+def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any], seed: int, source: str,
+                  drive: drive_mod.Command | None = None, score_from: float = 0.0) -> Objective:
+    """The simulator's objective for a robot of the registry (``cpgjax.robots``, ``cpgjax.sim``),
+    at ``drive`` (default: a start with drive maps at its default drive), scoring what the
+    robot does from ``score_from`` seconds on."""
     try:
         from cpgjax import robots
     except ImportError:
@@ -189,10 +212,10 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     except InputError as err:
         raise JobError(f"{source}: key 'start': {err}") from None
     try:
-        # A start with drive maps is scored at its default drive (one level per job for now).
-        drive = None if start.default_drive is None else drive_mod.constant_command(start.default_drive)
+        if drive is None and start.default_drive is not None:
+            drive = drive_mod.constant_command(start.default_drive)
         fn = sim.make_objective(robot, horizon, objective=objective, seed=seed, init=start.init, T=float(start.T),
-                                drive=drive, **kwargs)
+                                drive=drive, score_from=score_from, **kwargs)
     except InputError as err:
         raise JobError(f"{source}: key '{_blame(err)}': {err}") from None
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
@@ -200,11 +223,20 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     pushes = kwargs.get("pushes", ())
 
     def evaluate(config: CPGConfig) -> dict:
-        # The same protocol as fn (same starts, warm-up, seed, pushes), plus the torso's path.
+        # The same protocol as fn (same starts, warm-up, seed, pushes, drive), plus the torso's path.
+        command = drive if config.params.drive is not None else None
+        if score_from:  # the scored stretch is the last segment of "0=from,score_from=to"
+            command = drive_mod.command([*drive.times, score_from], [*drive.values, drive.values[-1]]) if len(drive.times) == 1 else drive
         res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective,
-                           n_starts=n_starts, warmup=warmup, pushes=pushes, return_outputs=True)
+                           n_starts=n_starts, warmup=warmup, pushes=pushes, return_outputs=True, drive=command)
         pos = res.pop("outputs").pos
-        return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
+        value = res["objective"]
+        if score_from:
+            last = res["segments"][-1]
+            value = float(objectives_mod.OBJECTIVES[objective](last))
+            res = {**res, **{f"after_{k}": v for k, v in last.items() if k in ("forward_m", "lateral_m", "yaw_rad", "fell")}}
+        res.pop("segments", None)
+        return {**res, "value": value, "xy": np.asarray(pos[0, :, :2])}
 
     try:
         sim.check_differentiable(fn.plant)
@@ -218,8 +250,68 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
                      differentiable=differentiable)
 
 
-def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job") -> Objective:
+def build(robot: str, objective: str, horizon: float, start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0, source: str = "job",
+          drive: drive_mod.Command | None = None, score_from: float = 0.0) -> Objective:
     """The objective a job names. Raises JobError naming the key that is wrong."""
     if robot == "cpg":
-        return cpg_objective(objective, horizon, start, options, source)
-    return mjx_objective(robot, objective, horizon, start, options, seed, source)
+        return cpg_objective(objective, horizon, start, options, source, drive, score_from)
+    return mjx_objective(robot, objective, horizon, start, options, seed, source, drive, score_from)
+
+
+# --------------------------------------------------------------------------- several drive levels
+
+
+class Term(NamedTuple):
+    """One term of a job over drive levels: ``weight`` x ``objective`` under ``drive``
+    (a command: a constant level, or a ramp), scored from ``score_from`` s on."""
+
+    label: str
+    weight: float
+    objective: str
+    horizon: float
+    drive: drive_mod.Command
+    score_from: float = 0.0
+    options: Mapping[str, Any] = {}
+
+
+def combine(terms: Sequence[Objective], weights: Sequence[float], labels: Sequence[str]) -> Objective:
+    """The weighted sum of objectives (each term's own drive and horizon), one Objective:
+    steps add up, reports give every term's metrics under its label, prefixed."""
+    weights = tuple(float(w) for w in weights)
+    counts = [len(t.args) for t in terms]
+
+    def fn(p):
+        return sum(w * t.fn(p) for w, t in zip(weights, terms))
+
+    def fn_args(p, *args):
+        out, k = 0.0, 0
+        for w, t, c in zip(weights, terms, counts):
+            part = args[k : k + c]
+            k += c
+            out = out + w * (t.fn_args(p, *part) if t.fn_args is not None else t.fn(p))
+        return out
+
+    def evaluate(config: CPGConfig) -> dict:
+        rep, total, xy = {}, 0.0, None
+        for w, t, label in zip(weights, terms, labels):
+            r = t.report(config)
+            total += w * float(r["value"])
+            xy = r.get("xy", xy)
+            rep.update({f"{label}.{k}": v for k, v in r.items() if k != "xy" and isinstance(v, (int, float, bool))})
+        rep["value"] = total
+        if xy is not None:
+            rep["xy"] = xy  # the last term's path (the transition's, when a job has one)
+        return rep
+
+    description = " + ".join(f"{w:g} x [{label}: {t.description}]" for w, t, label in zip(weights, terms, labels))
+    return Objective(fn, sum(t.steps_per_eval for t in terms), description, evaluate=evaluate, unit="weighted sum",
+                     warmup=max(t.warmup for t in terms), fn_args=fn_args if any(counts) else None,
+                     args=tuple(a for t in terms for a in t.args), differentiable=all(t.differentiable for t in terms))
+
+
+def build_terms(robot: str, terms: Sequence[Term], start: CPGConfig, options: Mapping[str, Any] = {}, seed: int = 0,
+                source: str = "job") -> Objective:
+    """A job's terms over drive levels as one objective (higher is better)."""
+    built = [build(robot, t.objective, t.horizon, start, {**options, **t.options}, seed, source, t.drive, t.score_from)
+             for t in terms]
+    return combine(built, [t.weight for t in terms], [t.label for t in terms])
