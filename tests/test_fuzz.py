@@ -201,7 +201,7 @@ def test_bad_params_files_are_refused(bad, which):
 JOB_KEYS = {
     "": {"name": str, "robot": str, "objective": str, "start": str, "horizon": float, "method": str, "population": int,
          "seed": int, "output": str, "checkpoint_every": int, "cache_dir": str, "options": dict, "budget": dict,
-         "gradient": dict, "cmaes": dict, "random": dict, "vary": list},
+         "gradient": dict, "cmaes": dict, "random": dict, "vary": list, "levels": list, "transition": dict},
     "budget": {"iterations": int, "sim_steps": int},
     "gradient": {"optimizer": str, "learning_rate": float, "schedule": str, "end_fraction": float, "warmup_steps": int,
                  "clip_norm": float, "constrain": str, "population": int},
