@@ -17,8 +17,8 @@ import pytest
 from cpgjax import render
 
 render.configure_gl()  # before MuJoCo is imported (test_render renders offscreen later)
-from cpgjax import drive, gaits, params, robots, sim  # noqa: E402
-from cpgjax.params import CPGConfig, CPGParams, CPGState  # noqa: E402
+from cpgjax import drive, gaits, params, robots, sim
+from cpgjax.params import CPGConfig, CPGParams, CPGState
 
 ROBOT = robots.get_robot("hexapod3")
 SECONDS, STARTS, RAMP = 2.5, 2, 1.0  # the ramps take the first 1 s (as the job's); 1.5 s scored after
@@ -33,7 +33,10 @@ def padded(name: str) -> CPGConfig:
     w, phi = np.zeros((n, n)), np.zeros((n, n))
     w[:3, :3], phi[:3, :3] = g.params.w, g.params.phi
     p = g.params
-    pad = lambda a, v=0.0: np.concatenate([a, [v]])  # noqa: E731
+
+    def pad(a, v=0.0):
+        return np.concatenate([a, [v]])
+
     cfg = CPGConfig(("middle", "left", "right", "q"), CPGParams(pad(p.omega, p.omega[0]), w, phi, pad(p.R), pad(p.X), p.a_r, p.a_x),
                     CPGState(*(pad(a) for a in g.init)), g.T, name=name)
     return drive.with_constant_maps(params.validate(cfg), LOW)
@@ -50,7 +53,10 @@ def runs():
         "low": (gait, f"{LOW:g}"), "high": (gait, f"{HIGH:g}"),
         "up": (gait, f"0={LOW:g},{RAMP:g}={HIGH:g}"), "down": (gait, f"0={HIGH:g},{RAMP:g}={LOW:g}"),
     }
-    stack = lambda xs: jax.tree.map(lambda *a: jnp.asarray(np.stack(a), jnp.float32), *xs)  # noqa: E731
+
+    def stack(xs):
+        return jax.tree.map(lambda *a: jnp.asarray(np.stack(a), jnp.float32), *xs)
+
     P = stack([c.params for c, _ in cases.values()])
     init = stack([c.init for c, _ in cases.values()])
     events = stack([sim.build_events(plant, n_steps, n_osc=4, drive=drive.per_step(drive.parse(cmd), n_steps, plant.T))
@@ -59,7 +65,7 @@ def runs():
     outs = jax.jit(jax.vmap(lambda p, i, e: sim.run_starts(plant, p, i, shifts, n_steps, n_warm, e, remat=False)))(P, init, events)
     result = {}
     for k, name in enumerate(cases):
-        one = jax.tree.map(lambda a: a[k], outs)
+        one = jax.tree.map(lambda a, k=k: a[k], outs)
         whole = {m: np.asarray(v) for m, v in sim.batch_metrics(plant, one).items()}
         after = {m: np.asarray(v) for m, v in sim.batch_metrics(plant, sim.window(one, k0)).items()}
         result[name] = {**{m: float(np.mean(v)) for m, v in whole.items() if m != "fell"}, "fell": bool(np.any(whole["fell"])),
