@@ -227,8 +227,8 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
         command = drive if config.params.drive is not None else None
         if score_from:  # the scored stretch is the last segment of "0=from,score_from=to"
             command = drive_mod.command([*drive.times, score_from], [*drive.values, drive.values[-1]]) if len(drive.times) == 1 else drive
-        res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective,
-                           n_starts=n_starts, warmup=warmup, pushes=pushes, return_outputs=True, drive=command)
+        res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective, n_starts=n_starts, warmup=warmup,
+                           pushes=pushes, return_outputs=True, **({} if command is None else {"drive": command}))
         pos = res.pop("outputs").pos
         value = res["objective"]
         if score_from:
