@@ -21,7 +21,10 @@ best-so-far first reaches each, with compilation excluded (the first iteration c
 at the median iteration's time) and included (the first iteration as it ran). The
 gradient and the hybrid are counted at their forward steps; their backward passes are
 in the wall times. MJX robots are also scored on held-out starts (another seed, more
-starts). One record per run, appended to benchmarks/results.json, and a figure of steps
+starts). One record per run (``dim_sweep_run``, with its best-so-far history), appended to
+benchmarks/results.json as soon as the run ends; targets are placed when the table or
+figure is drawn, from every run of the level with that label, so levels and seeds may
+run in separate calls. A figure of steps
 and wall time to target against dimension.
 
 Usage:
@@ -64,6 +67,61 @@ def to_target(history: list[dict], target: float) -> dict:
         if line["best"] >= target:
             return {"steps": line["sim_steps"], "wall_s_excl_compile": excl, "wall_s_incl_compile": incl, "iteration": line["iteration"]}
     return {"steps": None, "wall_s_excl_compile": None, "wall_s_incl_compile": None, "iteration": None}
+
+
+RUN = "dim_sweep_run"  # one record per run; targets are derived from all runs of a level
+
+
+def run_record(label, base, method, seed, o, history, total, backend, holdout_best, holdout_start) -> dict:
+    """What one run measured, with its best-so-far history (enough to place any target later)."""
+    rest = [line["seconds"] for line in history[1:]]
+    return {
+        "benchmark": RUN,
+        "label": label,
+        "level": base.name,
+        "robot": base.robot,
+        "objective": base.objective,
+        "dim": len(o.summary["variables"]),
+        "method": method,
+        "seed": seed,
+        "population": o.summary["population"],
+        "iterations": o.iterations,
+        "budget_sim_steps": o.sim_steps,
+        "backend": backend,
+        "best": o.best_value,
+        "start_value": o.start_value,
+        "holdout_best": holdout_best,
+        "holdout_start": holdout_start,
+        "total_wall_s_incl_compile": total,
+        "first_iteration_s_incl_compile": history[0]["seconds"],
+        "median_iteration_s": statistics.median(rest) if rest else None,
+        "history": [{k: line[k] for k in ("iteration", "sim_steps", "seconds", "best")} for line in history],
+        "step_convention": "forward simulator steps for every method; gradient and hybrid backward passes are in the wall times only",
+    }
+
+
+def level_records(runs: list[dict]) -> list[dict]:
+    """Per run, the targets of its level (90/95/99 % of the best any run of that level and
+    label found) and when the run reached each; the history is left out."""
+    out = []
+    for key in sorted({(r["label"], r["level"]) for r in runs}):
+        mine = [r for r in runs if (r["label"], r["level"]) == key]
+        best_any = max(r["best"] for r in mine)
+        targets = {f"{round(f * 100)}pct": target_of(best_any, mine[0]["start_value"], f) for f in FRACTIONS}
+        for r in mine:
+            row = {k: v for k, v in r.items() if k != "history"}
+            row.update(best_any_method=best_any, targets=targets,
+                       to_target={k: to_target(r["history"], t) for k, t in targets.items()})
+            out.append(row)
+    return out
+
+
+def print_table(records: list[dict]) -> None:
+    for r in records:
+        cells = "  ".join(f"{k}: {v['steps']} steps / {v['wall_s_excl_compile']:.2f} s" if v["steps"] is not None else f"{k}: never"
+                          for k, v in r["to_target"].items())
+        held = None if r["holdout_best"] is None else round(r["holdout_best"], 5)
+        print(f"{r['dim']:>4} {r['method']:<10} s{r['seed']}  best {r['best']:.5g}  held-out {held}  {cells}")
 
 
 def check_levels(levels) -> None:
@@ -145,13 +203,15 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.plot_only is not None:
         files = [Path(f) for f in a.jobs] or [a.results]  # here the positional arguments are records files
-        records = [r for f in files for r in json.loads(f.read_text()) if r.get("benchmark") == "dim_sweep" and r.get("label") == a.plot_only]
-        if not records:
-            ap.error(f"{', '.join(map(str, files))}: no dim_sweep records labelled '{a.plot_only}'")
-        dims = sorted({r["dim"] for r in records})
-        seeds = sorted({r["seed"] for r in records})
+        runs = [r for f in files for r in json.loads(f.read_text()) if r.get("benchmark") == RUN and r.get("label") == a.plot_only]
+        if not runs:
+            ap.error(f"{', '.join(map(str, files))}: no {RUN} records labelled '{a.plot_only}'")
+        summary = level_records(runs)
+        print_table(summary)
+        dims = sorted({r["dim"] for r in summary})
+        seeds = sorted({r["seed"] for r in summary})
         figure = Path(a.figure or "dim_sweep.png")
-        plot(figure, records, f"{records[0]['robot']} {records[0]['objective']}: dimensions {dims}, {a.plot_only}, seeds {seeds}")
+        plot(figure, summary, f"{runs[0]['robot']} {runs[0]['objective']}: dimensions {dims}, {a.plot_only}, seeds {seeds}")
         print(f"figure: {figure}", file=sys.stderr)
         return 0
     if not a.jobs:
@@ -166,60 +226,26 @@ def main(argv=None) -> int:
     check_levels(levels)
     holdout = holdout_fn(levels[0], a.holdout_starts)
     start_holdout = holdout.start() if holdout else None
-    records = []
+    runs = []
     for base in levels:
-        runs = []
         for seed in a.seeds:
             for method in a.methods:
                 out = Path(a.out) / f"{base.name}-{method}-s{seed}"
                 o, history, total = run_one(base, method, seed, out, plots=False)
-                runs.append((method, seed, out, o, history, total))
+                run = run_record(a.label, base, method, seed, o, history, total, jax.default_backend(),
+                                 holdout(out / "best.json") if holdout else None, start_holdout)
+                if not a.no_record:  # run by run: a call cut short keeps every run it finished
+                    record([run], a.results)
+                runs.append(run)
                 print(f"{base.name} {method} seed {seed}: best {o.best_value:.5g} in {total:.0f} s", file=sys.stderr)
-        best_any = max(r[3].best_value for r in runs)
-        start_value = runs[0][3].start_value
-        targets = {f"{round(f * 100)}pct": target_of(best_any, start_value, f) for f in FRACTIONS}
-        level = []
-        for method, seed, out, o, history, total in runs:
-            rest = [line["seconds"] for line in history[1:]]
-            level.append({
-                "benchmark": "dim_sweep",
-                "label": a.label,
-                "level": base.name,
-                "robot": base.robot,
-                "objective": base.objective,
-                "dim": len(o.summary["variables"]),
-                "method": method,
-                "seed": seed,
-                "population": o.summary["population"],
-                "iterations": o.iterations,
-                "budget_sim_steps": o.sim_steps,
-                "backend": jax.default_backend(),
-                "best": o.best_value,
-                "best_any_method": best_any,
-                "start_value": start_value,
-                "targets": targets,
-                "to_target": {k: to_target(history, t) for k, t in targets.items()},
-                "holdout_best": holdout(out / "best.json") if holdout else None,
-                "holdout_start": start_holdout,
-                "total_wall_s_incl_compile": total,
-                "first_iteration_s_incl_compile": history[0]["seconds"],
-                "median_iteration_s": statistics.median(rest) if rest else None,
-                "step_convention": "forward simulator steps for every method; gradient and hybrid backward passes are in the wall times only",
-            })
-        if not a.no_record:  # level by level: a run cut short keeps the levels it finished
-            record(level, a.results)
-        records += level
-    for r in records:
-        t = r["to_target"]
-        cells = "  ".join(f"{k}: {v['steps'] if v['steps'] is not None else '-'} steps / "
-                          f"{v['wall_s_excl_compile']:.2f} s" if v["steps"] is not None else f"{k}: never" for k, v in t.items())
-        print(f"{r['dim']:>4} {r['method']:<10} s{r['seed']}  best {r['best']:.5g}  held-out {r['holdout_best'] if r['holdout_best'] is None else round(r['holdout_best'], 5)}  {cells}")
+    summary = level_records(runs)
+    print_table(summary)
     figure = Path(a.figure) if a.figure else Path(a.out) / "dim_sweep.png"
-    dims = sorted({r["dim"] for r in records})
-    plot(figure, records, f"{levels[0].robot} {levels[0].objective}: dimensions {dims}, {a.label or jax.default_backend()}, "
+    dims = sorted({r["dim"] for r in summary})
+    plot(figure, summary, f"{levels[0].robot} {levels[0].objective}: dimensions {dims}, {a.label or jax.default_backend()}, "
                           f"seeds {a.seeds}, population {a.population or 'per job'}")
     print(f"figure: {figure}", file=sys.stderr)
-    return 0 if all(math.isfinite(r["best"]) for r in records) else 1
+    return 0 if all(math.isfinite(r["best"]) for r in runs) else 1
 
 
 if __name__ == "__main__":
