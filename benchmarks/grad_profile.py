@@ -8,8 +8,9 @@ rollout really visits (the forward gait after some steps, feet on the floor).
     python benchmarks/grad_profile.py --batch 32768          # on the GPU
     python benchmarks/grad_profile.py --batch 64 --repeats 2  # CPU smoke run
 
-Appends one record per stage to benchmarks/results.json (``benchmark: grad_profile``)
-unless --no-record, and prints a table sorted by reverse-mode time.
+Appends one record per stage to benchmarks/results.json (``benchmark: grad_profile``) as
+soon as it is timed, unless --no-record (``--only TEXT`` times only the stages whose name
+contains it), and prints a table.
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ def _compose(fns):
     return run
 
 
-def profile(batch: int, repeats: int, settle_steps: int):
+def profile(batch: int, repeats: int, settle_steps: int, on_row=None, only=None):
     import jax
     import jax.numpy as jnp
     from mujoco import mjx
@@ -94,6 +95,8 @@ def profile(batch: int, repeats: int, settle_steps: int):
 
     def timed(name, fn):
         """Time ``fn`` (the pipeline up to a stage, in one program, as XLA fuses a step)."""
+        if only and not any(o in name for o in only):
+            return None
 
         def scalar(fl):
             out = jax.vmap(lambda dd: fn(m, dd))(rebuild(fl))
@@ -111,6 +114,8 @@ def profile(batch: int, repeats: int, settle_steps: int):
             except Exception as err:  # a stage reverse mode cannot pass: say so, go on
                 res[f"{kind}_error"] = " ".join(str(err).split())[:160]
         rows.append(res)
+        if on_row is not None:
+            on_row(res, plant)
         print(f"{name:34s} " + "  ".join(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}"
                                           for k, v in res.items() if k != "stage"), flush=True)
         return res
@@ -137,21 +142,24 @@ def main(argv=None) -> int:
     ap.add_argument("--batch", type=int, default=8192)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--settle-steps", type=int, default=50, help="CPG steps of walking before the states are taken")
+    ap.add_argument("--only", nargs="+", metavar="TEXT", help="only the stages whose name contains one of these")
     ap.add_argument("--no-record", action="store_true")
     a = ap.parse_args(argv)
     import jax
 
-    rows, plant = profile(a.batch, a.repeats, a.settle_steps)
     device = f"{jax.default_backend()}:{getattr(jax.devices()[0], 'device_kind', '')}"
-    whole = next(r for r in rows if r["stage"] == "mjx.step (whole)")
+
+    def on_row(r, plant):  # row by row: a call cut short keeps every stage it timed
+        if not a.no_record:
+            record([{"benchmark": "grad_profile", "name": "hexapod3-forward", "device": device, "batch": a.batch,
+                     "substeps": plant.substeps, **r}])
+
+    rows, plant = profile(a.batch, a.repeats, a.settle_steps, on_row, a.only)
     print("\npipeline                                 forward ms  reverse ms  rev/fwd  fwd-mode ms")
     for r in rows:
         f, b, j = r.get("forward_ms"), r.get("reverse_ms"), r.get("forward_mode_ms")
         ratio = f"{b / f:6.1f}" if f and b else "     -"
         print(f"{r['stage']:40s} {f or 0:10.3f} {b or 0:11.3f} {ratio}  {j or 0:11.3f}")
-    if not a.no_record:
-        record([{"benchmark": "grad_profile", "name": "hexapod3-forward", "device": device, "batch": a.batch,
-                 "substeps": plant.substeps, "whole_step_reverse_ms": whole.get("reverse_ms"), **r} for r in rows])
     return 0
 
 

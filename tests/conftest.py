@@ -32,3 +32,11 @@ def x64():
     """Run the test body with float64 enabled."""
     with jax.enable_x64(True):
         yield
+
+
+def pytest_collection_modifyitems(config, items):
+    """Files with slow tests (MJX gradient compiles, minutes each) first, each file's
+    tests in their own order: with two workers taking whole files (scripts/test), the
+    longest files start at once instead of one of them being last, alone."""
+    slow = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow)  # stable: file and test order kept
