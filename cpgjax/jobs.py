@@ -34,6 +34,7 @@ _DRIVE_VECTOR = ("d_lo", "d_hi", "omega_hi", "R_hi", "X_hi", "off_lo", "off_hi")
 _VECTOR = ("omega", "R", "X") + _DRIVE_VECTOR
 _MATRIX = ("w", "phi")
 _SCALAR = ("a_r", "a_x", "width")
+_OUTPUT_ONLY = ("X", "X_hi")  # only the output map reads them: nothing for a hidden oscillator
 # What a params file accepts, so that any point of the box is a valid best.json.
 _LIMITS = {
     "omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA),
@@ -74,6 +75,7 @@ _TOP = {
     "hybrid": dict,
     "sep_cmaes": dict,
     "early_stop": dict,
+    "hidden": dict,
     "vary": list,
 }
 _REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
@@ -104,6 +106,31 @@ _EARLY_STOP = {"patience": int, "tolerance": float}
 CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam", "sep_cmaes": "reparam"}
 _RANDOM: dict[str, type] = {"population": int}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
+# [hidden]: oscillators appended to the start gait that drive no actuator and only couple
+# (cpgjax.robots.Robot.hidden). Each key but count is one number for all of them or a
+# list with one per oscillator.
+_HIDDEN = ("count", "omega", "R", "phase", "w")
+MAX_HIDDEN = 64  # a network of ~70 oscillators is no CPG a servo controller runs; a typo
+HIDDEN_PREFIX = "h"  # their names: h1, h2, ...
+
+
+@dataclasses.dataclass(frozen=True)
+class HiddenSpec:
+    """``[hidden]``: ``count`` oscillators named h1..hk after the start's, each with its
+    natural frequency ``omega`` (rad/s), amplitude ``R`` (rad: it scales the pull on the
+    others) and initial phase ``phase`` (rad), coupled to and from every other oscillator
+    with weight ``w`` (1/s) and phase bias 0. Offsets are 0: a hidden oscillator's output
+    drives nothing."""
+
+    count: int
+    omega: tuple[float, ...]
+    R: tuple[float, ...]
+    phase: tuple[float, ...]
+    w: float
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(f"{HIDDEN_PREFIX}{k + 1}" for k in range(self.count))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,6 +166,7 @@ class Job:
     vary: tuple[VarySpec, ...]
     raw: dict
     folder: str  # the job file's folder, for relative paths
+    hidden: HiddenSpec | None = None
 
 
 # --------------------------------------------------------------------------- parsing
@@ -262,6 +290,7 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         vary=_vary(raw["vary"], source),
         raw=raw,
         folder=folder,
+        hidden=_hidden(raw.get("hidden"), source),
     )
     from cpgjax.optim.gradient import OPTIMIZERS, SCHEDULES
     from cpgjax.optim.space import MODES
@@ -285,6 +314,73 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         if key in grad:
             _positive(grad[key], f"gradient.{key}", source)
     return job
+
+
+def _hidden(table: dict | None, source: str) -> HiddenSpec | None:
+    if table is None:
+        return None
+    for key in table:
+        if key not in _HIDDEN:
+            raise JobError(f"{source}: unknown key 'hidden.{key}' (allowed: {', '.join(_HIDDEN)})")
+    count = table.get("count")
+    if count is None:
+        raise JobError(f"{source}: missing key 'hidden.count' (how many hidden oscillators)")
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_HIDDEN:
+        raise JobError(f"{source}: key 'hidden.count' must be an integer from 1 to {MAX_HIDDEN}, got {_short(count)}")
+    for key in ("omega", "R"):
+        if key not in table:
+            raise JobError(f"{source}: missing key 'hidden.{key}' (one number for all, or a list of {count})")
+    # Default phases spread evenly over a turn: identical hidden oscillators would stay
+    # identical under any gradient step (the network's symmetry), wasting all but one.
+    spread = [2 * math.pi * k / count for k in range(count)]
+    lim = {"omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA, "rad/s"), "R": (0.0, params_mod.MAX_ANGLE, "rad"),
+           "phase": (-params_mod.MAX_STATE, params_mod.MAX_STATE, "rad"), "w": (-params_mod.MAX_COUPLING, params_mod.MAX_COUPLING, "1/s")}
+    out = {}
+    for key in ("omega", "R", "phase", "w"):
+        value = table.get(key, spread if key == "phase" else 0.0)
+        many = isinstance(value, list) and key != "w"
+        items = value if many else [value]
+        if (many and len(items) != count) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in items):
+            what = "a finite number" if key == "w" else f"a finite number or a list of {count}"
+            raise JobError(f"{source}: key 'hidden.{key}' must be {what}, got {_short(value)}")
+        lo, hi, unit = lim[key]
+        bad = [x for x in items if not lo <= x <= hi]
+        if bad:
+            raise JobError(f"{source}: key 'hidden.{key}' = {bad[0]:g} is outside [{lo:g}, {hi:g}] {unit}")
+        out[key] = tuple(float(x) for x in items) * (1 if many or key == "w" else count)
+    return HiddenSpec(count, out["omega"], out["R"], out["phase"], out["w"][0])
+
+
+def with_hidden(config: CPGConfig, hidden: HiddenSpec, source: str = "job") -> CPGConfig:
+    """``config`` with the hidden oscillators appended (their initial amplitudes and
+    offsets at rest, as the start's; constant drive maps if the start has maps)."""
+    import numpy as np
+
+    taken = [name for name in hidden.names if name in config.joints]
+    if taken:
+        raise JobError(f"{source}: key 'hidden': the start already has an oscillator named '{taken[0]}'")
+    n, k = config.n, hidden.count
+    p, s = config.params, config.init
+
+    def grow(matrix, fill):
+        out = np.full((n + k, n + k), fill, float)
+        out[:n, :n] = np.asarray(matrix, float)
+        np.fill_diagonal(out[n:, n:], 0.0)
+        return out
+
+    vec = lambda a, extra: np.concatenate([np.asarray(a, float), np.asarray(extra, float)])  # noqa: E731
+    zeros = np.zeros(k)
+    drive = p.drive
+    if drive is not None:
+        maps = drive_mod.constant(hidden.omega, hidden.R, zeros)
+        drive = drive_mod.DriveMap(*(vec(getattr(drive, f), getattr(maps, f)) for f in drive_mod.VECTOR_FIELDS), drive.width)
+    params = CPGParams(omega=vec(p.omega, hidden.omega), w=grow(p.w, hidden.w), phi=grow(p.phi, 0.0), R=vec(p.R, hidden.R),
+                       X=vec(p.X, zeros), a_r=p.a_r, a_x=p.a_x, drive=drive)
+    init = CPGState(phi=vec(s.phi, hidden.phase), r=vec(s.r, zeros), dr=vec(s.dr, zeros), x=vec(s.x, zeros), dx=vec(s.dx, zeros))
+    try:
+        return params_mod.validate(config.replace(joints=config.joints + hidden.names, params=params, init=init), source)
+    except InputError as err:
+        raise JobError(f"{source}: key 'hidden': {err}") from None
 
 
 def _check_hybrid(table: dict, source: str) -> None:
@@ -350,7 +446,13 @@ def load(path: str | Path) -> Job:
 
 
 def start_config(job: Job) -> CPGConfig:
-    """The start gait: a built-in gait name, or a params file relative to the job file."""
+    """The start gait: a built-in gait name, or a params file relative to the job file;
+    with the job's ``[hidden]`` oscillators appended."""
+    config = _start_file(job)
+    return config if job.hidden is None else with_hidden(config, job.hidden, job.source)
+
+
+def _start_file(job: Job) -> CPGConfig:
     if job.start in gaits.GAITS:
         return gaits.hexapod_gait(job.start)
     path = Path(job.folder) / job.start
@@ -402,11 +504,25 @@ def constrain(job: Job) -> str:
     return table.get("constrain", CONSTRAIN_DEFAULT[job.method])
 
 
+def hidden_oscillators(job: Job, start: CPGConfig) -> tuple[str, ...]:
+    """The start's oscillators that drive nothing: after the robot's (cpgjax.robots), or
+    for robot "cpg" after the target gait's (its objectives score those)."""
+    if job.robot == "cpg":
+        return tuple(start.joints[len(gaits.HEXAPOD_JOINTS):])
+    from cpgjax import robots
+
+    try:
+        return robots.get_robot(job.robot).hidden(start)
+    except InputError:  # an unknown robot: the objective names it
+        return ()
+
+
 def make_space(job: Job, start: CPGConfig):
     from cpgjax.optim.space import Variable, make_space as _make
 
     joints = start.joints
     n = len(joints)
+    hidden = set(hidden_oscillators(job, start))
     variables = []
     seen: dict[tuple, str] = {}
     for k, v in enumerate(job.vary):
@@ -421,6 +537,8 @@ def make_space(job: Job, start: CPGConfig):
         if v.entries is None:
             if v.param in _SCALAR:
                 entries = [((), 1.0, v.param)]
+            elif v.param in _OUTPUT_ONLY:  # a hidden oscillator's offset drives nothing
+                entries = [((i,), 1.0, joints[i]) for i in range(n) if joints[i] not in hidden]
             elif v.param in _VECTOR:
                 entries = [((i,), 1.0, joints[i]) for i in range(n)]
             else:
@@ -428,6 +546,9 @@ def make_space(job: Job, start: CPGConfig):
         else:
             entries = [(*_entry_index(v.param, e, joints, f"{key}.entries", job.source), e.strip()) for e in v.entries]
         for idx, sign, label in entries:
+            if v.param in _OUTPUT_ONLY and joints[idx[0]] in hidden:
+                raise JobError(f"{job.source}: key '{key}.entries' varies {v.param}[{joints[idx[0]]}], the offset of a hidden "
+                               "oscillator: it drives no actuator, so the objective cannot depend on it")
             if sign < 0 and (-hi < lim_lo or -lo > lim_hi):
                 raise JobError(f"{job.source}: key '{key}.bounds' negated for '{label}' leaves the valid range of '{v.param}'")
             if (v.param, idx) in seen:

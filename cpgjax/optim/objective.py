@@ -88,17 +88,24 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
     gait, omega = _cpg_options(options, source)
     target = gaits.hexapod_gait(gait, omega=omega, T=start.T)
     n_steps = max(int(round(horizon / start.T)), 1)
+    n = target.n  # oscillators after the target's are hidden: they couple, and are not scored
+    if start.n < n:
+        raise JobError(f"{source}: key 'start': robot 'cpg' scores the first {n} oscillators against the '{gait}' gait; "
+                       f"the start has {start.n}")
     if objective == "track":
         init = jax.tree.map(jnp.asarray, start.init)
-        ref = network.rollout(target.params, init, start.T, n_steps).theta
+        ref = network.rollout(target.params, jax.tree.map(lambda a: a[:n], init), start.T, n_steps).theta
 
         def fn(p: CPGParams):
             p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
-            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta
+            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta[:, :n]
             return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
 
         return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s", unit="rad²")
     if objective == "quadratic":
+        if start.n != n:
+            raise JobError(f"{source}: key 'objective' = 'quadratic' compares the whole network with the target gait's "
+                           f"{n} oscillators; the start has {start.n} (use 'track' with hidden oscillators)")
         ref_p = target.params
 
         def fn(p: CPGParams):
