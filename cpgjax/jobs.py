@@ -368,7 +368,9 @@ def with_hidden(config: CPGConfig, hidden: HiddenSpec, source: str = "job") -> C
         np.fill_diagonal(out[n:, n:], 0.0)
         return out
 
-    vec = lambda a, extra: np.concatenate([np.asarray(a, float), np.asarray(extra, float)])  # noqa: E731
+    def vec(a, extra):
+        return np.concatenate([np.asarray(a, float), np.asarray(extra, float)])
+
     zeros = np.zeros(k)
     drive = p.drive
     if drive is not None:

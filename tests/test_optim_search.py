@@ -177,6 +177,13 @@ def test_auto_follows_the_rule(dim, population, differentiable, method):
     assert c.method == method and c.reason and (c.dim, c.population) == (dim, population)
 
 
+def test_auto_flips_from_cmaes_to_the_hybrid_at_the_named_threshold():
+    pop = auto.GRADIENT_MAX_POPULATION + 4  # a population the ES can use
+    assert auto.choose(auto.CMAES_MAX_DIM, pop).method == "cmaes"
+    assert auto.choose(auto.CMAES_MAX_DIM + 1, pop).method == "hybrid"
+    assert str(auto.CMAES_MAX_DIM) in auto.choose(auto.CMAES_MAX_DIM + 1, pop).reason
+
+
 def test_auto_job_records_its_choice(tmp_path):
     o = jobs.run_job(jobs.load(write_job(tmp_path, method="auto", population=4, iterations=2)), tmp_path / "run", plots=False)
     assert o.summary["method"] == "gradient"

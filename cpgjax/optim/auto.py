@@ -13,12 +13,18 @@ from typing import NamedTuple
 # variables) the gradient at population 2 and 4 reached the target in 16k and 32-62k
 # steps, CMA-ES at 4 in 151k; at population 8 CMA-ES took 90k and the gradient 111k.
 GRADIENT_MAX_POPULATION = 4
-# Up to this many variables CMA-ES wins with a population to sample: on one H100 at
-# population 256 on hexapod-forward (7 variables) it reached 90 % of the best in
-# 6.9-9.2x less wall time than the gradient, with a higher best on all 3 seeds
-# (issue 15). Past it the hybrid: CMA-ES's samples per useful step grow with the
-# dimension, a gradient's cost does not (to be confirmed by dim_sweep on the GPU).
 CMAES_MAX_DIM = 30
+"""Up to this many variables (with a population above :data:`GRADIENT_MAX_POPULATION`
+and a gradient) auto picks CMA-ES, past it the hybrid. A PLACEHOLDER between the two
+dimensions measured so far: on one H100 at population 256, hexapod-forward (7
+variables) had CMA-ES at 90 % of the best in 6.9-9.2x less wall time than the gradient,
+with a higher best on all 3 seeds (issue 15); nothing above 21 variables is measured.
+What sets it: ``benchmarks/dim_sweep.py`` on one H100 over the levels 8, 21, 53 and
+131 (optimize/hexapod-forward-physical, -full-physical, -hidden-53, -hidden-131;
+docs/optimize.md, "Dimension sweep"): the smallest dimension where the hybrid's (or the
+gradient's) wall time to 95 % of the best, compile excluded, falls below CMA-ES's on
+the mean of 3 seeds, with held-out values no worse. Set it to the largest level below
+that crossover (tests/test_optim_search.py checks that the choice flips here)."""
 # Past this, full CMA-ES's covariance (dim^2 entries, an eigendecomposition each
 # iteration) is the wrong tool without a gradient; the separable one is built for it
 # (Ros & Hansen 2008).
