@@ -201,7 +201,7 @@ def test_bad_params_files_are_refused(bad, which):
 JOB_KEYS = {
     "": {"name": str, "robot": str, "objective": str, "start": str, "horizon": float, "method": str, "population": int,
          "seed": int, "output": str, "checkpoint_every": int, "cache_dir": str, "options": dict, "budget": dict,
-         "gradient": dict, "cmaes": dict, "random": dict, "vary": list},
+         "gradient": dict, "cmaes": dict, "random": dict, "hidden": dict, "vary": list},
     "budget": {"iterations": int, "sim_steps": int},
     "gradient": {"optimizer": str, "learning_rate": float, "schedule": str, "end_fraction": float, "warmup_steps": int,
                  "clip_norm": float, "constrain": str, "population": int},
@@ -232,7 +232,7 @@ def _in(job: dict, table: str) -> dict:
 @st.composite
 def job_mutation(draw):
     """(how to change the job table, what the error may name)."""
-    kind = draw(st.sampled_from(["drop", "unknown", "type", "nan", "positive", "big", "enum", "budget", "vary", "options"]))
+    kind = draw(st.sampled_from(["drop", "unknown", "type", "nan", "positive", "big", "enum", "budget", "vary", "options", "hidden"]))
     if kind == "drop":
         key = draw(st.sampled_from(["robot", "objective", "horizon", "budget", "vary"]))
         return (lambda j: j.pop(key, None)), {key}
@@ -265,6 +265,14 @@ def job_mutation(draw):
     if kind == "budget":
         bad = draw(st.sampled_from([{}, {"iterations": 2, "sim_steps": 100}]))
         return (lambda j: j.update(budget=bad)), {"budget"}
+    if kind == "hidden":
+        ok = {"count": 2, "omega": 6.0, "R": 0.5}
+        bad = draw(st.sampled_from([
+            {**ok, "count": 0}, {**ok, "count": 10**6}, {**ok, "count": 1.5}, {"omega": 6.0, "R": 0.5}, {"count": 2, "R": 0.5},
+            {**ok, "omega": [1.0]}, {**ok, "omega": 1e9}, {**ok, "omega": float("nan")}, {**ok, "R": -0.5}, {**ok, "R": "big"},
+            {**ok, "phase": [0.0, float("inf")]}, {**ok, "phase": "x"}, {**ok, "w": [0.5, 0.5]}, {**ok, "w": 1e9}, {**ok, "extra": 1},
+        ]))
+        return (lambda j: j.update(hidden=bad)), {"hidden"}
     if kind == "options":
         bad = draw(st.sampled_from([1.0, 1e300, -5.0]))  # target omega beyond the params range, or negative... 1.0 is fine
         return (lambda j: _in(j, "options").update(target_omega=bad * MAX_OMEGA * 2)), {"target_omega", "omega"}
