@@ -29,13 +29,38 @@ def _avr_gcc_version() -> str:
     return subprocess.run(["avr-gcc", "--version"], check=False, capture_output=True, text=True).stdout.splitlines()[0]
 
 
+def box_corner(job_file: str):
+    """A job's start gait with every searched variable at its upper bound: all couplings
+    on (the most work per update) and the fastest frequencies (the largest fixed-point
+    steps). The worst case the firmware must run for any point of that job's box."""
+    import jax
+    import numpy as np
+
+    from cpgjax import jobs, params
+    from cpgjax.optim.space import decode, make_space
+
+    job = jobs.load(Path(__file__).resolve().parents[1] / job_file)
+    start = jobs.start_config(job)
+    space = jobs.make_space(job, start)
+    top = decode(make_space(space.base, space.variables, "project"), np.ones(space.dim))
+    return params.validate(start.replace(params=jax.tree.map(lambda a: np.asarray(a, float), top), name=f"{job.name} corner"))
+
+
 def main() -> None:
+    # dim_sweep's hidden-oscillator levels (issue 15): 5 oscillators fit float's budget;
+    # 8 need about 165,000 cycles in float (exporter.estimate_cycles, more than the whole
+    # 10 ms update at 16 MHz), so the exporter asks for fixed point and they run there.
+    hidden = [("float hexapod + 2 hidden (hexapod-hidden-53, box corner)", [box_corner("optimize/hexapod-hidden-53.toml")], False,
+               "hexapod3", {"max_err_rad": 1e-4, "cycles_per_step": 80_000}),
+              ("fixed hexapod + 5 hidden (hexapod-hidden-131, box corner)", [box_corner("optimize/hexapod-hidden-131.toml")], True,
+               "hexapod3", {"max_err_rad": 3e-3, "cycles_per_step": 80_000})]
     cases = [
         # The hexapod with its registry's servo map (signs, MJCF clamps), as `cpgjax export` writes it.
         ("float hexapod, 5 seed gaits", [gaits.hexapod_gait(g) for g in gaits.GAITS], False, "hexapod3",
          {"max_err_rad": 1e-4, "cycles_per_step": 25_000, "flash_bytes": 8192, "ram_bytes": 512}),
         ("fixed salamander N=20, drive 2 and 4", [networks.salamander(2.0), networks.salamander(4.0)], True, None,
          {"max_err_rad": 3e-3, "cycles_per_step": 40_000}),
+        *hidden,
     ]
     records = []
     with tempfile.TemporaryDirectory() as tmp:
