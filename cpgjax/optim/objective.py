@@ -108,16 +108,23 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         drive = drive_mod.constant_command(start.default_drive)
     levels = np.zeros(n_steps) if drive is None else drive_mod.per_step(drive, n_steps, start.T)
     where = "" if drive is None else f" at drive {drive}"
+    n = target.n  # oscillators after the target's are hidden: they couple, and are not scored
+    if start.n < n:
+        raise JobError(f"{source}: key 'start': robot 'cpg' scores the first {n} oscillators against the '{gait}' gait; "
+                       f"the start has {start.n}")
     if objective == "track":
         init = jax.tree.map(jnp.asarray, start.init)
-        ref = network.rollout(target.params, init, start.T, n_steps).theta
+        ref = network.rollout(target.params, jax.tree.map(lambda a: a[:n], init), start.T, n_steps).theta
 
         def fn(p: CPGParams):
-            theta = _cpg_theta(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, levels)
+            theta = _cpg_theta(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, levels)[:, :n]
             return -jnp.mean((theta[k0:] - ref[k0:].astype(theta.dtype)) ** 2)
 
         return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s{where}", unit="rad²")
     if objective == "quadratic":
+        if start.n != n:
+            raise JobError(f"{source}: key 'objective' = 'quadratic' compares the whole network with the target gait's "
+                           f"{n} oscillators; the start has {start.n} (use 'track' with hidden oscillators)")
         ref_p = target.params
         level = float(levels[-1])
 
