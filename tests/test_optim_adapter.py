@@ -33,6 +33,9 @@ class FakeRobot:
         if tuple(config.joints) != self.oscillators:
             raise InputError(f"params joints {list(config.joints)} do not match robot '{self.name}'")
 
+    def hidden(self, config):  # as cpgjax.robots.Robot: the oscillators after the robot's
+        return tuple(config.joints[len(self.oscillators):])
+
 
 def _fake_modules(calls):
     robots = types.ModuleType("cpgjax.robots")
