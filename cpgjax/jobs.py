@@ -35,6 +35,7 @@ _DRIVE_VECTOR = ("d_lo", "d_hi", "omega_hi", "R_hi", "X_hi", "off_lo", "off_hi")
 _VECTOR = ("omega", "R", "X") + _DRIVE_VECTOR
 _MATRIX = ("w", "phi")
 _SCALAR = ("a_r", "a_x", "width")
+_OUTPUT_ONLY = ("X", "X_hi")  # only the output map reads them: nothing for a hidden oscillator
 # What a params file accepts, so that any point of the box is a valid best.json.
 _LIMITS = {
     "omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA),
@@ -76,10 +77,13 @@ _TOP = {
     "hybrid": dict,
     "sep_cmaes": dict,
     "early_stop": dict,
+    "hidden": dict,
     "vary": list,
+    "levels": list,
+    "transition": dict,
     "feedback": list,
 }
-_REQUIRED = ("robot", "objective", "horizon", "budget", "vary")
+_REQUIRED = ("robot", "objective", "horizon", "budget", "vary")  # objective: unless every [[levels]] names its own
 # An evaluation longer than an hour of simulated time, or a population past a million,
 # is a unit or typing mistake; either would also exhaust memory before the first step.
 MAX_HORIZON = 3600.0  # s
@@ -107,6 +111,37 @@ _EARLY_STOP = {"patience": int, "tolerance": float}
 CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam", "sep_cmaes": "reparam"}
 _RANDOM: dict[str, type] = {"population": int}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
+# Jobs over several drive levels (params with drive maps): each [[levels]] is a term
+# weight x objective at a constant drive; [transition] ramps the drive from one level to
+# another in `ramp` s and scores the `horizon` s after the ramp.
+_LEVEL = {"drive": float, "objective": str, "weight": float, "options": dict}
+_TRANSITION = {"from": float, "to": float, "ramp": float, "horizon": float, "objective": str, "weight": float, "options": dict}
+MAX_LEVELS = 16  # terms of one job; each is a rollout per evaluation
+# [hidden]: oscillators appended to the start gait that drive no actuator and only couple
+# (cpgjax.robots.Robot.hidden). Each key but count is one number for all of them or a
+# list with one per oscillator.
+_HIDDEN = ("count", "omega", "R", "phase", "w")
+MAX_HIDDEN = 64  # a network of ~70 oscillators is no CPG a servo controller runs; a typo
+HIDDEN_PREFIX = "h"  # their names: h1, h2, ...
+
+
+@dataclasses.dataclass(frozen=True)
+class HiddenSpec:
+    """``[hidden]``: ``count`` oscillators named h1..hk after the start's, each with its
+    natural frequency ``omega`` (rad/s), amplitude ``R`` (rad: it scales the pull on the
+    others) and initial phase ``phase`` (rad), coupled to and from every other oscillator
+    with weight ``w`` (1/s) and phase bias 0. Offsets are 0: a hidden oscillator's output
+    drives nothing."""
+
+    count: int
+    omega: tuple[float, ...]
+    R: tuple[float, ...]
+    phase: tuple[float, ...]
+    w: float
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(f"{HIDDEN_PREFIX}{k + 1}" for k in range(self.count))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,6 +177,8 @@ class Job:
     vary: tuple[VarySpec, ...]
     raw: dict
     folder: str  # the job file's folder, for relative paths
+    terms: tuple = ()  # cpgjax.optim.objective.Term of [[levels]] and [transition]; () for one objective
+    hidden: HiddenSpec | None = None
 
 
 # --------------------------------------------------------------------------- parsing
@@ -214,7 +251,7 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     """Validate a job given as the table a job file parses to."""
     _check_table(raw, _TOP, source)
     for key in _REQUIRED:
-        if key not in raw:
+        if key not in raw and not (key == "objective" and "levels" in raw):
             raise JobError(f"{source}: missing key '{key}'")
     budget = raw["budget"]
     _check_table(budget, _BUDGET, source, "budget.")
@@ -243,11 +280,12 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     except InputError:
         raise JobError(f"{source}: key 'seed' must be an integer from 0 to {MAX_SEED}, got {_short(raw['seed'])}") from None
     name = raw.get("name", Path(source).stem)
+    terms = _terms(raw, source)
     job = Job(
         source=source,
         name=name,
         robot=raw["robot"],
-        objective=raw["objective"],
+        objective=raw["objective"] if "objective" in raw else " + ".join(t.label for t in terms),
         start=raw.get("start", "forward"),
         horizon=float(_positive(raw["horizon"], "horizon", source)),
         method=method,
@@ -265,6 +303,8 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         vary=_vary(raw["vary"], source),
         raw=raw,
         folder=folder,
+        terms=terms,
+        hidden=_hidden(raw.get("hidden"), source),
     )
     from cpgjax.optim.gradient import OPTIMIZERS, SCHEDULES
     from cpgjax.optim.space import MODES
@@ -288,6 +328,142 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         if key in grad:
             _positive(grad[key], f"gradient.{key}", source)
     return job
+
+
+def _drive_value(value: float, key: str, source: str) -> float:
+    if abs(value) > drive_mod.MAX_DRIVE:
+        raise JobError(f"{source}: key '{key}' = {value:g} is beyond +-{drive_mod.MAX_DRIVE:g} (drive units)")
+    return float(value)
+
+
+def _terms(raw: dict, source: str) -> tuple:
+    """[[levels]] and [transition] as objective terms (cpgjax.optim.objective.Term)."""
+    from cpgjax.optim.objective import Term
+
+    levels = raw.get("levels")
+    if levels is None:
+        if "transition" in raw:
+            raise JobError(f"{source}: key 'transition' needs [[levels]] (the drive levels it ramps between)")
+        return ()
+    if not levels or len(levels) > MAX_LEVELS:
+        raise JobError(f"{source}: key 'levels' must list from 1 to {MAX_LEVELS} drive levels ([[levels]] tables), got {len(levels)}")
+    horizon = float(raw["horizon"])
+    terms, seen = [], set()
+    for k, item in enumerate(levels):
+        key = f"levels[{k}]"
+        if not isinstance(item, dict):
+            raise JobError(f"{source}: key '{key}' must be a table ([[levels]])")
+        _check_table(item, _LEVEL, source, f"{key}.")
+        if "drive" not in item:
+            raise JobError(f"{source}: missing key '{key}.drive' (the drive level this term runs at)")
+        d = _drive_value(item["drive"], f"{key}.drive", source)
+        if d in seen:
+            raise JobError(f"{source}: key '{key}.drive' = {d:g} is listed twice in 'levels'")
+        seen.add(d)
+        objective = item.get("objective", raw.get("objective"))
+        if objective is None:
+            raise JobError(f"{source}: missing key '{key}.objective' (or a top-level 'objective' for every level)")
+        weight = item.get("weight", 1.0)
+        if weight <= 0:
+            raise JobError(f"{source}: key '{key}.weight' must be > 0 (pick the objective's sign, e.g. backward), got {weight:g}")
+        terms.append(Term(f"d={d:g} {objective}", float(weight), objective, horizon, drive_mod.constant_command(d),
+                          0.0, item.get("options", {})))
+    table = raw.get("transition")
+    if table is not None:
+        _check_table(table, _TRANSITION, source, "transition.")
+        if "ramp" not in table:
+            raise JobError(f"{source}: missing key 'transition.ramp' (seconds the drive takes from 'from' to 'to')")
+        ramp = _positive(table["ramp"], "transition.ramp", source)
+        if ramp > MAX_HORIZON:
+            raise JobError(f"{source}: key 'transition.ramp' = {ramp:g} s is more than {MAX_HORIZON:g} s")
+        lo = _drive_value(table.get("from", terms[0].drive.values[0]), "transition.from", source)
+        hi = _drive_value(table.get("to", terms[-1].drive.values[0]), "transition.to", source)
+        if lo == hi:
+            raise JobError(f"{source}: key 'transition': 'from' and 'to' are both {lo:g}; a transition changes the drive")
+        after = _positive(table.get("horizon", horizon), "transition.horizon", source)
+        if after > MAX_HORIZON:
+            raise JobError(f"{source}: key 'transition.horizon' = {after:g} s is more than {MAX_HORIZON:g} s of simulated time")
+        same = [t.objective for t in terms if t.drive.values[0] == hi]
+        objective = table.get("objective", same[0] if same else raw.get("objective"))
+        if objective is None:
+            raise JobError(f"{source}: missing key 'transition.objective' (no level at drive {hi:g} to take it from)")
+        weight = table.get("weight", 1.0)
+        if weight <= 0:
+            raise JobError(f"{source}: key 'transition.weight' must be > 0, got {weight:g}")
+        cmd = drive_mod.command([0.0, ramp], [lo, hi], "transition")
+        terms.append(Term(f"{lo:g}->{hi:g} in {ramp:g} s, then {objective}", float(weight), objective, float(ramp + after),
+                          cmd, float(ramp), table.get("options", {})))
+    return tuple(terms)
+
+
+def _hidden(table: dict | None, source: str) -> HiddenSpec | None:
+    if table is None:
+        return None
+    for key in table:
+        if key not in _HIDDEN:
+            raise JobError(f"{source}: unknown key 'hidden.{key}' (allowed: {', '.join(_HIDDEN)})")
+    count = table.get("count")
+    if count is None:
+        raise JobError(f"{source}: missing key 'hidden.count' (how many hidden oscillators)")
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_HIDDEN:
+        raise JobError(f"{source}: key 'hidden.count' must be an integer from 1 to {MAX_HIDDEN}, got {_short(count)}")
+    for key in ("omega", "R"):
+        if key not in table:
+            raise JobError(f"{source}: missing key 'hidden.{key}' (one number for all, or a list of {count})")
+    # Default phases spread evenly over a turn: identical hidden oscillators would stay
+    # identical under any gradient step (the network's symmetry), wasting all but one.
+    spread = [2 * math.pi * k / count for k in range(count)]
+    lim = {"omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA, "rad/s"), "R": (0.0, params_mod.MAX_ANGLE, "rad"),
+           "phase": (-params_mod.MAX_STATE, params_mod.MAX_STATE, "rad"), "w": (-params_mod.MAX_COUPLING, params_mod.MAX_COUPLING, "1/s")}
+    out = {}
+    for key in ("omega", "R", "phase", "w"):
+        value = table.get(key, spread if key == "phase" else 0.0)
+        many = isinstance(value, list) and key != "w"
+        items = value if many else [value]
+        if (many and len(items) != count) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in items):
+            what = "a finite number" if key == "w" else f"a finite number or a list of {count}"
+            raise JobError(f"{source}: key 'hidden.{key}' must be {what}, got {_short(value)}")
+        lo, hi, unit = lim[key]
+        bad = [x for x in items if not lo <= x <= hi]
+        if bad:
+            raise JobError(f"{source}: key 'hidden.{key}' = {bad[0]:g} is outside [{lo:g}, {hi:g}] {unit}")
+        out[key] = tuple(float(x) for x in items) * (1 if many or key == "w" else count)
+    return HiddenSpec(count, out["omega"], out["R"], out["phase"], out["w"][0])
+
+
+def with_hidden(config: CPGConfig, hidden: HiddenSpec, source: str = "job") -> CPGConfig:
+    """``config`` with the hidden oscillators appended (their initial amplitudes and
+    offsets at rest, as the start's; constant drive maps if the start has maps)."""
+    import numpy as np
+
+    taken = [name for name in hidden.names if name in config.joints]
+    if taken:
+        raise JobError(f"{source}: key 'hidden': the start already has an oscillator named '{taken[0]}'")
+    n, k = config.n, hidden.count
+    p, s = config.params, config.init
+
+    def grow(matrix, fill):
+        out = np.full((n + k, n + k), fill, float)
+        out[:n, :n] = np.asarray(matrix, float)
+        np.fill_diagonal(out[n:, n:], 0.0)
+        return out
+
+    def vec(a, extra):
+        return np.concatenate([np.asarray(a, float), np.asarray(extra, float)])
+
+    zeros = np.zeros(k)
+    drive = p.drive
+    if drive is not None:
+        maps = drive_mod.constant(hidden.omega, hidden.R, zeros)
+        drive = drive_mod.DriveMap(*(vec(getattr(drive, f), getattr(maps, f)) for f in drive_mod.VECTOR_FIELDS), drive.width)
+    params = CPGParams(omega=vec(p.omega, hidden.omega), w=grow(p.w, hidden.w), phi=grow(p.phi, 0.0), R=vec(p.R, hidden.R),
+                       X=vec(p.X, zeros), a_r=p.a_r, a_x=p.a_x, drive=drive,
+                       feedback=p.feedback)  # targets index the start's oscillators, which keep their places
+    init = CPGState(phi=vec(s.phi, hidden.phase), r=vec(s.r, zeros), dr=vec(s.dr, zeros), x=vec(s.x, zeros), dx=vec(s.dx, zeros))
+    try:
+        return params_mod.validate(config.replace(joints=config.joints + hidden.names, params=params, init=init), source)
+    except InputError as err:
+        raise JobError(f"{source}: key 'hidden': {err}") from None
 
 
 def _check_hybrid(table: dict, source: str) -> None:
@@ -354,8 +530,10 @@ def load(path: str | Path) -> Job:
 
 def start_config(job: Job) -> CPGConfig:
     """The start gait: a built-in gait name, or a params file relative to the job file;
-    with the job's ``[[feedback]]`` terms (if any) added to it."""
-    config = _start_gait(job)
+    with the job's ``[hidden]`` oscillators appended and its ``[[feedback]]`` terms
+    (if any) added."""
+    config = _start_file(job)
+    config = config if job.hidden is None else with_hidden(config, job.hidden, job.source)
     items = job.raw.get("feedback")
     if items is None:
         return config
@@ -368,12 +546,12 @@ def start_config(job: Job) -> CPGConfig:
     return params_mod.validate(config.replace(params=config.params._replace(feedback=fb)), job.source)
 
 
-def _start_gait(job: Job) -> CPGConfig:
-    if job.start in gaits.GAITS:
+def _start_file(job: Job) -> CPGConfig:
+    if job.start in gaits.BUILTIN:
         return gaits.hexapod_gait(job.start)
     path = Path(job.folder) / job.start
     if not path.exists():
-        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.GAITS)}) nor a file")
+        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.BUILTIN)}) nor a file")
     try:
         config = params_mod.load(path)
     except InputError as err:
@@ -424,11 +602,25 @@ def constrain(job: Job) -> str:
     return table.get("constrain", CONSTRAIN_DEFAULT[job.method])
 
 
+def hidden_oscillators(job: Job, start: CPGConfig) -> tuple[str, ...]:
+    """The start's oscillators that drive nothing: after the robot's (cpgjax.robots), or
+    for robot "cpg" after the target gait's (its objectives score those)."""
+    if job.robot == "cpg":
+        return tuple(start.joints[len(gaits.HEXAPOD_JOINTS):])
+    from cpgjax import robots
+
+    try:
+        return robots.get_robot(job.robot).hidden(start)
+    except InputError:  # an unknown robot: the objective names it
+        return ()
+
+
 def make_space(job: Job, start: CPGConfig):
     from cpgjax.optim.space import Variable, make_space as _make
 
     joints = start.joints
     n = len(joints)
+    hidden = set(hidden_oscillators(job, start))
     variables = []
     seen: dict[tuple, str] = {}
     for k, v in enumerate(job.vary):
@@ -451,6 +643,8 @@ def make_space(job: Job, start: CPGConfig):
                 entries = [((), 1.0, v.param)]
             elif v.param == "gain":
                 entries = [((i,), 1.0, names[i]) for i in range(len(names))]
+            elif v.param in _OUTPUT_ONLY:  # a hidden oscillator's offset drives nothing
+                entries = [((i,), 1.0, joints[i]) for i in range(n) if joints[i] not in hidden]
             elif v.param in _VECTOR:
                 entries = [((i,), 1.0, joints[i]) for i in range(n)]
             else:
@@ -458,6 +652,9 @@ def make_space(job: Job, start: CPGConfig):
         else:
             entries = [(*_entry_index(v.param, e, names, f"{key}.entries", job.source), e.strip()) for e in v.entries]
         for idx, sign, label in entries:
+            if v.param in _OUTPUT_ONLY and joints[idx[0]] in hidden:
+                raise JobError(f"{job.source}: key '{key}.entries' varies {v.param}[{joints[idx[0]]}], the offset of a hidden "
+                               "oscillator: it drives no actuator, so the objective cannot depend on it")
             if sign < 0 and (-hi < lim_lo or -lo > lim_hi):
                 raise JobError(f"{job.source}: key '{key}.bounds' negated for '{label}' leaves the valid range of '{v.param}'")
             if (v.param, idx) in seen:
@@ -542,7 +739,13 @@ def build(job: Job):
 
     start = start_config(job)
     space = make_space(job, start)
-    objective = objectives.build(job.robot, job.objective, job.horizon, start, job.options, job.seed, job.source)
+    if job.terms:
+        if start.params.drive is None:
+            raise JobError(f"{job.source}: key 'levels' needs a start with drive maps, but '{job.start}' has none "
+                           "(start from a cpgjax.params/2 file with a 'drive' object)")
+        objective = objectives.build_terms(job.robot, job.terms, start, job.options, job.seed, job.source)
+    else:
+        objective = objectives.build(job.robot, job.objective, job.horizon, start, job.options, job.seed, job.source)
     return start, space, objective
 
 
