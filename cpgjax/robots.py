@@ -229,3 +229,9 @@ def resolve_robot(robot: Robot) -> tuple[Resolved, ...]:
     """Every joint map of ``robot`` against its own MJCF (read with MuJoCo's C library)."""
     m = load_model(robot.mjcf_path)
     return tuple(resolve(m, jm, robot.mjcf) for jm in robot.joints)
+
+
+# Robots defined in modules of their own (imported last: they build on the classes above).
+from cpgjax.fish3 import FISH3
+
+ROBOTS[FISH3.name] = FISH3

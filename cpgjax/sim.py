@@ -449,12 +449,25 @@ def phase_shifts(seed: int, n_starts: int, dtype=jnp.float32):
     return (jnp.arange(n_starts, dtype=dtype) + u) * (2 * jnp.pi / n_starts)
 
 
+def default_medium(plant: Plant):
+    """The medium the robot lives in: a registry robot with ``water`` (a swimmer, e.g.
+    :mod:`cpgjax.fish3`) swims in it, any other walks in air (None)."""
+    water = getattr(plant.robot, "water", None)
+    if water is None:
+        return None
+    from cpgjax import media
+
+    return media.Medium(water, media.links_from_model(plant.mj_model))
+
+
 def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps: int, n_warm: int,
                events: Events | None = None, model=None, **rollout_kw) -> SimOut:
     """The evaluation protocol's rollouts, one per phase shift; SimOut leaves get a
-    leading axis of len(shifts)."""
+    leading axis of len(shifts). They run in the robot's medium
+    (:func:`default_medium`) unless ``rollout_kw`` names one."""
 
     warm = warm_up(params, init, plant.T, n_warm, None if events is None or events.drive is None else events.drive[0])
+    rollout_kw.setdefault("medium", default_medium(plant))
 
     def one(shift):
         state = warm
