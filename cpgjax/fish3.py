@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from cpgjax import media
+from cpgjax import media, robots
 from cpgjax.errors import InputError
 from cpgjax.params import CPGConfig, CPGParams, CPGState, validate
 from cpgjax.robots import JointMap, Robot
@@ -119,3 +119,5 @@ FISH3 = Swimmer(
     gait_fn=gait,
     description="a boxfish robot after Crespi's BoxyBot: caudal fin and two pectoral fins, in water",
 )
+
+robots.ROBOTS[FISH3.name] = FISH3

@@ -231,7 +231,6 @@ def resolve_robot(robot: Robot) -> tuple[Resolved, ...]:
     return tuple(resolve(m, jm, robot.mjcf) for jm in robot.joints)
 
 
-# Robots defined in modules of their own (imported last: they build on the classes above).
-from cpgjax.fish3 import FISH3
-
-ROBOTS[FISH3.name] = FISH3
+# Robots defined in modules of their own, which add themselves to ROBOTS: imported
+# last, as they build on the classes above (and may be imported first themselves).
+from cpgjax import fish3 as _fish3  # noqa: E402, F401

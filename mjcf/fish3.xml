@@ -28,13 +28,18 @@
       floor pair sees);
     * caudal peduncle 40 x 8 x 50 mm, fin blade 70 x 3 x 90 mm: length 0.29 m overall
       (cpgjax/fish3.py BODY_LENGTH);
-    * pectoral fins 50 mm chord x 60 mm span x 3 mm, hinge 30 mm ahead of the body's
-      centre, 10 mm below it, on the body's sides;
-    * neutrally buoyant: every link's mass is water's density times the volume the
-      water model sees (cpgjax.media.links_from_model): the fins by geom density 1000,
-      the body by its explicit inertial (1.2965 kg for 1.2965e-3 m^3). The body's
-      centre of mass sits 12 mm below its centre of buoyancy (battery low), so
-      buoyancy rights it in roll and pitch.
+    * pectoral fins 60 mm chord x 80 mm span x 3 mm, hinge 30 mm ahead of the body's
+      centre, 10 mm below it, on the body's sides (fins of 50 x 60 mm turned the fish
+      less than half as fast);
+    * about neutrally buoyant: each fin's mass is water's density times the volume the
+      water model sees (cpgjax.media.links_from_model; geom density 1000); the body's
+      explicit inertial is 1 % lighter than the water it displaces (1.2835 kg for
+      1.2965e-3 m^3), 1.347 kg in all against 1.360 kg of water. Exactly neutral, the
+      swimming fish drifted up or down by 1-2 cm/s (a few mN of net vertical force from
+      the fin's wake, which nothing in the model holds); 1 % buoyant, it floats just
+      under the surface, which holds its depth. The body's centre of mass sits 25 mm
+      below its centre of buoyancy (battery low), so buoyancy rights it in roll and
+      pitch.
 
   Servos (ASSUMPTIONS, hobby servos in a sealed box; BoxyBot's are not published),
   modelled like hexapod3.xml's: kp = stall torque / 10 deg, forcerange = stall torque,
@@ -51,7 +56,10 @@
 
   The pool: floor plane at z = -0.5 m; the simulator places the keel at z = 0 at the
   start, so the fish starts half a metre above the floor; the water surface is at
-  z = +0.5 m (cpgjax/fish3.py WATER). No fluid options: water is cpgjax's own force
+  z = +0.1 m (cpgjax/fish3.py WATER), the body's top 1 cm under it.
+  The light: site "light", 2.9 m (ten body lengths) to the left of the start, at the
+  body's height: the start faces 90 degrees away from it (the phototaxis runs of
+  docs/fish.md; move it with the model's site_pos). No fluid options: water is cpgjax's own force
   model, applied through xfrc_applied.
 
   MJX settings as hexapod3.xml: Euler, timestep 5 ms (2 steps per 10 ms CPG step),
@@ -80,6 +88,7 @@
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>
     <geom name="floor" type="plane" pos="0 0 -0.5" size="20 20 0.1" rgba="0.3 0.5 0.7 1"/>
+    <site name="light" pos="0 2.9 0.05" size="0.03" rgba="1 1 0.6 1"/>
     <body name="body" pos="0 0 0.05">
       <freejoint name="root"/>
       <inertial pos="0 0 -0.025" mass="1.2835" diaginertia="1.567e-3 4.19e-3 4.376e-3"/>

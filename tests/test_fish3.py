@@ -1,0 +1,133 @@
+"""The boxfish robot (mjcf/fish3.xml, cpgjax/fish3.py) in its water (cpgjax/media.py).
+
+MuJoCo C: the model floats, upright, and swims with the water's forces applied by
+hand. MJX: one compiled program (module fixture) runs every case vmapped, 6 s each,
+from the CPG's locked cycle: the three gaits (swims forward, turns left and right)."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from cpgjax import fish3, media, network, robots, sim
+from cpgjax.params import CPGState
+
+SECONDS = 6.0
+CASES = fish3.GAITS
+
+
+def _start(p):
+    """The CPG on its locked cycle: amplitudes and offsets at their targets."""
+    z = jnp.zeros(len(fish3.JOINTS), jnp.float32)
+    return CPGState(jnp.asarray(fish3.gait("forward").init.phi, jnp.float32), p.R, z, p.X, z)
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return sim.load_plant(fish3.FISH3)
+
+
+@pytest.fixture(scope="module")
+def runs(plant):
+    medium = sim.default_medium(plant)
+    n = plant.steps(SECONDS)
+    batch = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]),
+                         *[fish3.params(g) for g in CASES])
+
+    @jax.jit
+    def run(ps):
+        def one(p):
+            s = _start(p)
+            _, _, out = sim.rollout(plant, p, s, sim.initial_data(plant, network.output(s)), n, remat=False,
+                                    medium=medium)
+            return out.pos, out.heading, out.up_z
+
+        return jax.vmap(one)(ps)
+
+    pos, heading, up = (np.asarray(a) for a in run(batch))
+    return {k: (pos[i], np.unwrap(heading[i]), up[i]) for i, k in enumerate(CASES)}
+
+
+def test_registry_and_water(plant):
+    assert robots.get_robot("fish3") is fish3.FISH3
+    assert fish3.FISH3.water == fish3.WATER
+    medium = sim.default_medium(plant)
+    assert medium.water.surface_z == fish3.WATER.surface_z
+    # every body but the world is a link the water sees
+    assert list(medium.links.body) == list(range(1, plant.mj_model.nbody))
+    assert getattr(robots.get_robot("hexapod3"), "water", None) is None  # walkers get no medium
+
+
+def test_about_neutrally_buoyant(plant):
+    m = plant.mj_model
+    displaced = media.WATER_DENSITY * float(np.sum(media.links_from_model(m).volume))
+    mass = float(m.body_subtreemass[plant.torso])
+    # 1 % lighter than the water it displaces (mjcf/fish3.xml says why)
+    assert 0.985 < mass / displaced < 0.995
+
+
+def _c_swim(m, ctrl_fn, seconds):
+    """MuJoCo C, the water's forces applied by hand each step (cpgjax.media's maths)."""
+    links = media.links_from_model(m)
+    b = links.body
+
+    @jax.jit
+    def forces(xpos, xmat, xipos, cvel, com):
+        ang, lin = media.point_velocity(cvel, xipos, com)
+        return media.forces(fish3.WATER, links, xpos, xmat.reshape(-1, 3, 3), xipos, ang, lin)
+
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    rows = []
+    for k in range(round(seconds / m.opt.timestep)):
+        d.ctrl[:] = ctrl_fn(k * m.opt.timestep)
+        d.xfrc_applied[b] = np.asarray(forces(d.xpos[b], d.xmat[b], d.xipos[b], d.cvel[b], d.subtree_com[m.body_rootid[b]]))
+        mujoco.mj_step(m, d)
+        rows.append(d.qpos[:7].copy())
+    return np.array(rows)
+
+
+def test_mujoco_c_floats_and_swims(plant):
+    m = plant.mj_model
+    still = _c_swim(m, lambda t: np.zeros(3), 3.0)
+    assert np.all(np.isfinite(still))
+    # floats up from its start (5 cm, keel at 0) to just under the surface and stays level
+    assert 0.05 < still[-1, 2] < 0.06
+    assert np.max(np.abs(still[:, :2])) < 1e-3
+    p = fish3.params("forward")
+    beat = _c_swim(m, lambda t: np.clip(plant.sign * (p.R * np.sin(p.omega * t)), plant.lo, plant.hi), 5.0)
+    x, y = beat[:, 4], beat[:, 5]
+    assert np.min(1 - 2 * (x * x + y * y)) > 0.98  # upright
+    assert beat[-1, 0] > 0.15 and np.ptp(beat[:, 2]) < 0.02
+
+
+def _mean_heading(heading, plant, cycles=1):
+    """Mean yaw over the last ``cycles`` fin beats (the body yaws with each beat)."""
+    k = round(cycles * 2 * np.pi / fish3.OMEGA / plant.T)
+    return float(np.mean(heading[-k:]))
+
+
+def test_stable_in_mjx(runs):
+    for name, (pos, heading, up) in runs.items():
+        assert np.all(np.isfinite(pos)) and np.all(np.isfinite(heading)), name
+        assert up.min() > 0.98, name
+        assert 0.04 < pos[:, 2].min() and pos[:, 2].max() < 0.07, name  # just under the surface (0.1 m)
+
+
+def test_forward_swims(runs, plant):
+    pos, heading, _ = runs["forward"]
+    last = round(2.0 / plant.T)
+    speed = (pos[-1, 0] - pos[-1 - last, 0]) / 2.0
+    assert speed > 0.06  # m/s over the last 2 s (about 0.1 there, 0.145 when steady)
+    assert abs(pos[-1, 1]) < 0.03 and abs(_mean_heading(heading, plant)) < 0.1
+
+
+def test_offsets_turn(runs, plant):
+    straight = _mean_heading(runs["forward"][1], plant)
+    left = _mean_heading(runs["turn_left"][1], plant) - straight
+    right = _mean_heading(runs["turn_right"][1], plant) - straight
+    assert left > 0.3 and right < -0.3  # rad after 6 s
+    assert runs["turn_left"][0][-1, 1] > 0.02 and runs["turn_right"][0][-1, 1] < -0.02
