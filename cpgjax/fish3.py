@@ -22,6 +22,16 @@ pectorals lagging the caudal). Its frequency is 1.5 Hz, not RoFish's 3.5 rad/s: 
 model swims fastest near 1.5 Hz at 0.6 rad (docs/fish.md), where the caudal servo's
 peak speed (5.7 rad/s) reaches its no-load speed (6 rad/s).
 
+Phototaxis (Crespi et al. 2008, after Braitenberg): two light sensors on the front
+corners (sites light_l, light_r, each facing 45 degrees outwards; intensity
+``(1 + cos a) / 2 / (1 + (d / LIGHT_DISTANCE)^2)`` from the light site, cpgjax.sensors)
+each modulate the opposite pectoral fin through the CPG's offset (a ``light`` /
+``offset`` feedback term, cpgjax.feedback): ``X_l = G - G s_r``, ``X_r = G - G s_l``.
+Without light both fins brake (pitched G, clamped at the joint's 90 degrees); light on
+one side releases the far fin's brake, so the fish turns towards the light (the
+crossed connection of Braitenberg's vehicle 2b, with a brake in place of a motor).
+Swapping the sensors turns it away.
+
 The fish lives in water: :class:`Swimmer` is a registry robot with the water it
 swims in (cpgjax.media), which the simulator's evaluation protocol applies unless a
 caller passes another medium (:func:`cpgjax.sim.default_medium`).
@@ -36,6 +46,7 @@ import numpy as np
 
 from cpgjax import media, robots
 from cpgjax.errors import InputError
+from cpgjax.feedback import Feedback, Spec
 from cpgjax.params import CPGConfig, CPGParams, CPGState, validate
 from cpgjax.robots import JointMap, Robot
 
@@ -53,6 +64,13 @@ LAG = 0.7  # rad, each pectoral behind the caudal (RoFish's neighbour bias)
 CAUDAL_R = 0.6  # rad, the caudal amplitude of every gait
 TURN_CAUDAL_X = 0.3  # rad, caudal offset of the turning gaits
 TURN_PECTORAL_X = 1.0  # rad, pitch of the braking pectoral fin in the turning gaits
+LIGHT_SENSORS = ("light_l", "light_r")  # sites of mjcf/fish3.xml
+# m: a sensor facing the light reads 1/2 at this distance (cpgjax.sensors). At 5 m the
+# intensity changes by 1.3 x between the start (10 body lengths) and the light:
+# the taxis steers by bearing. At 2.9 m both fins stay braked near the start and the
+# fish crawls (docs/fish.md).
+LIGHT_DISTANCE = 5.0
+LIGHT_GAIN = 1.8  # rad per unit of intensity, and the pectorals' braking offset in the dark
 
 # name -> (R, X) per oscillator (caudal, pectoral_l, pectoral_r), one-line description
 _TABLE: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], str]] = {
@@ -62,21 +80,46 @@ _TABLE: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], 
     "turn_right": ((CAUDAL_R, 0.0, 0.0), (-TURN_CAUDAL_X, 0.0, TURN_PECTORAL_X),
                    "caudal offset right, right pectoral brakes"),
 }
-GAITS = tuple(_TABLE)
+PHOTOTAXIS = ("phototaxis", "phototaxis_swapped")
+GAITS = tuple(_TABLE) + PHOTOTAXIS
+
+
+_DESCRIBE = {"phototaxis": "forward, each light sensor releasing the opposite pectoral fin's brake",
+             "phototaxis_swapped": "phototaxis with the two light sensors swapped (turns away)"}
 
 
 def describe(name: str) -> str:
-    return _TABLE[_check(name)][2]
+    return _TABLE[name][2] if name in _TABLE else _DESCRIBE[_check(name)]
 
 
 def _check(name: str) -> str:
-    if name not in _TABLE:
+    if name not in GAITS:
         raise InputError(f"unknown fish3 gait '{name}' (choose from {', '.join(GAITS)})")
     return name
 
 
+def light_feedback(crossed: float = -LIGHT_GAIN, uncrossed: float = 0.0) -> Feedback:
+    """The light sensors' four possible connections to the pectoral offsets, with their
+    gains: each sensor to the opposite fin (``crossed``) and to its own side's fin
+    (``uncrossed``). Phototaxis is (-G, 0); the swapped sensors are (0, -G); (0, 0) is
+    open loop, bit for bit (cpgjax.feedback), in a program of the same shape."""
+    pl, pr = JOINTS.index("pectoral_l"), JOINTS.index("pectoral_r")
+    specs = (
+        Spec("light_r>pectoral_l", "light", ("light_r",), pl, "offset"),
+        Spec("light_l>pectoral_r", "light", ("light_l",), pr, "offset"),
+        Spec("light_l>pectoral_l", "light", ("light_l",), pl, "offset"),
+        Spec("light_r>pectoral_r", "light", ("light_r",), pr, "offset"),
+    )
+    return Feedback(specs, np.array([crossed, crossed, uncrossed, uncrossed], float))
+
+
 def params(name: str = "forward") -> CPGParams:
-    """Crespi's three-oscillator network with one gait's amplitudes and offsets."""
+    """Crespi's three-oscillator network with one gait's amplitudes and offsets (and,
+    for the phototaxis gaits, the light feedback)."""
+    if name in PHOTOTAXIS:
+        p = params("forward")
+        fb = light_feedback(-LIGHT_GAIN, 0.0) if name == "phototaxis" else light_feedback(0.0, -LIGHT_GAIN)
+        return p._replace(X=np.array([0.0, LIGHT_GAIN, LIGHT_GAIN]), feedback=fb)
     R, X, _ = _TABLE[_check(name)]
     n = len(JOINTS)
     w, phi = np.zeros((n, n)), np.zeros((n, n))
@@ -93,6 +136,16 @@ def gait(name: str, T: float = 0.01) -> CPGConfig:
     z = np.zeros(len(JOINTS))
     init = CPGState(phi=np.array([0.0, -LAG, -LAG]), r=z, dr=z, x=z, dx=z)
     return validate(CPGConfig(JOINTS, params(name), init, T, name=name), f"fish3 gait '{name}'")
+
+
+def cycle_state(p: CPGParams, dtype=None) -> CPGState:
+    """The CPG on its locked cycle, amplitudes and offsets at their targets R and X: a
+    start that swims from the first step (no ramp, no warm-up)."""
+    import jax.numpy as jnp
+
+    z = jnp.zeros(len(JOINTS), dtype)
+    phi = jnp.asarray([0.0, -LAG, -LAG], dtype)
+    return CPGState(phi, jnp.asarray(p.R, dtype), z, jnp.asarray(p.X, dtype), z)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,6 +171,9 @@ FISH3 = Swimmer(
     gaits=GAITS,
     gait_fn=gait,
     description="a boxfish robot after Crespi's BoxyBot: caudal fin and two pectoral fins, in water",
+    light_sensors=LIGHT_SENSORS,
+    light="light",
+    light_distance=LIGHT_DISTANCE,
 )
 
 robots.ROBOTS[FISH3.name] = FISH3

@@ -2,7 +2,10 @@
 
 MuJoCo C: the model floats, upright, and swims with the water's forces applied by
 hand. MJX: one compiled program (module fixture) runs every case vmapped, 6 s each,
-from the CPG's locked cycle: the three gaits (swims forward, turns left and right)."""
+from the CPG's locked cycle: the three gaits (swims forward, turns left and right) and
+phototaxis with the light sensors crossed and swapped (closed loop, the light 90
+degrees to the left). Every case carries the same four light terms (zero gains for
+the gaits: open loop, bit for bit), so one program runs them all."""
 
 from __future__ import annotations
 
@@ -13,16 +16,14 @@ import numpy as np
 import pytest
 
 from cpgjax import fish3, media, network, robots, sim
-from cpgjax.params import CPGState
 
 SECONDS = 6.0
-CASES = fish3.GAITS
+CASES = fish3.GAITS  # forward, turn_left, turn_right, phototaxis, phototaxis_swapped
 
 
-def _start(p):
-    """The CPG on its locked cycle: amplitudes and offsets at their targets."""
-    z = jnp.zeros(len(fish3.JOINTS), jnp.float32)
-    return CPGState(jnp.asarray(fish3.gait("forward").init.phi, jnp.float32), p.R, z, p.X, z)
+def _params(name):
+    p = fish3.params(name)
+    return p if p.feedback is not None else p._replace(feedback=fish3.light_feedback(0.0, 0.0))
 
 
 @pytest.fixture(scope="module")
@@ -34,13 +35,12 @@ def plant():
 def runs(plant):
     medium = sim.default_medium(plant)
     n = plant.steps(SECONDS)
-    batch = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]),
-                         *[fish3.params(g) for g in CASES])
+    batch = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]), *[_params(g) for g in CASES])
 
     @jax.jit
     def run(ps):
         def one(p):
-            s = _start(p)
+            s = fish3.cycle_state(p, jnp.float32)
             _, _, out = sim.rollout(plant, p, s, sim.initial_data(plant, network.output(s)), n, remat=False,
                                     medium=medium)
             return out.pos, out.heading, out.up_z
@@ -131,3 +131,16 @@ def test_offsets_turn(runs, plant):
     right = _mean_heading(runs["turn_right"][1], plant) - straight
     assert left > 0.3 and right < -0.3  # rad after 6 s
     assert runs["turn_left"][0][-1, 1] > 0.02 and runs["turn_right"][0][-1, 1] < -0.02
+
+
+def test_phototaxis_turns_towards_the_light(runs, plant):
+    """The light lies 90 degrees to the left: with the sensors crossed the fish turns
+    left, towards it, and is nearer after 6 s; swapped, it turns right, away."""
+    straight = _mean_heading(runs["forward"][1], plant)
+    towards = _mean_heading(runs["phototaxis"][1], plant) - straight
+    away = _mean_heading(runs["phototaxis_swapped"][1], plant) - straight
+    assert towards > 0.1 and away < -0.1, (towards, away)
+    m = plant.mj_model
+    light = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "light")]
+    near, far = (np.linalg.norm(runs[k][0][-1] - light) for k in fish3.PHOTOTAXIS)
+    assert near < far - 0.02
