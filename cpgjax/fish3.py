@@ -19,7 +19,7 @@ Both were measured, not assumed: docs/fish.md has the displacements.
 The network is Crespi's three oscillators with the RoFish port's gains (a_r = a_x = 20,
 w = 5 between the caudal and each pectoral oscillator, phase biases 0.7 rad, the
 pectorals lagging the caudal). Its frequency is 1.5 Hz, not RoFish's 3.5 rad/s: this
-model swims fastest near 1.5 Hz at 0.6 rad (docs/fish.md), where the caudal servo's
+model, at 0.6 rad, swims fastest near 1.5 Hz (docs/fish.md), where the caudal servo's
 peak speed (5.7 rad/s) reaches its no-load speed (6 rad/s).
 
 Phototaxis (Crespi et al. 2008, after Braitenberg): two light sensors on the front

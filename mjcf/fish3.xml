@@ -10,9 +10,9 @@
     axis z, actuated) at its rear carries the caudal peduncle, and fin_joint (yaw,
     PASSIVE: a spring, ASSUMPTION) carries the caudal fin blade: a flexible fin in two
     rigid pieces. cpgjax's water (cpgjax/media.py) is drag and buoyancy only (no added
-    mass, no lift), and under pure drag a single rigid flapping plate makes no net
-    thrust over a symmetric stroke; the passive joint lets the blade lag the peduncle,
-    a short travelling wave, which does (docs/fish.md).
+    mass, no lift); the passive joint lets the blade lag the peduncle, a short
+    travelling wave, which swam 0.143 m/s against 0.107 m/s with the blade rigid
+    (docs/fish.md).
     Pectoral fins: one on each side, hinge about the body's lateral axis (y) at the
     fin's mid-chord; zero = fin horizontal (edge-on to forward motion); a pitched fin
     brakes its side, which is how the offsets steer. The sign that turns a set-point
