@@ -27,7 +27,7 @@ corners (sites light_l, light_r, each facing 45 degrees outwards; intensity
 ``(1 + cos a) / 2 / (1 + (d / LIGHT_DISTANCE)^2)`` from the light site, cpgjax.sensors)
 each modulate the opposite pectoral fin through the CPG's offset (a ``light`` /
 ``offset`` feedback term, cpgjax.feedback): ``X_l = G - G s_r``, ``X_r = G - G s_l``.
-Without light both fins brake (pitched G, clamped at the joint's 90 degrees); light on
+Without light both fins brake (pitched G, clamped at the joint's 80 degrees); light on
 one side releases the far fin's brake, so the fish turns towards the light (the
 crossed connection of Braitenberg's vehicle 2b, with a brake in place of a motor).
 Swapping the sensors turns it away.

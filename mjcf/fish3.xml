@@ -47,7 +47,8 @@
     * caudal: stall 0.4 N m, no-load 6 rad/s: kp 2.3 N m/rad, damping 0.067 N m s/rad,
       armature 0.001 kg m^2, range +-60 deg;
     * pectorals: stall 0.2 N m, no-load 6 rad/s: kp 1.15, damping 0.033, armature
-      5e-4, range +-90 deg;
+      5e-4, range +-80 deg (the firmware export's default servo pulses, 544-2400 us,
+      reach +-81 deg);
     * fin_joint: passive, stiffness 0.05 N m/rad, damping 0.002 N m s/rad, armature
       2e-4 (numerical: it keeps the explicit drag on the light blade stable), range
       +-60 deg.
@@ -79,9 +80,9 @@
       <position kp="2.3" forcerange="-0.4 0.4" ctrllimited="true" ctrlrange="-1.0472 1.0472"/>
     </default>
     <default class="pectoral">
-      <joint type="hinge" axis="0 1 0" range="-1.5708 1.5708" armature="0.0005" damping="0.033"/>
+      <joint type="hinge" axis="0 1 0" range="-1.3963 1.3963" armature="0.0005" damping="0.033"/>
       <geom type="box" size="0.03 0.04 0.0015" rgba="0.2 0.5 0.9 0.8"/>
-      <position kp="1.15" forcerange="-0.2 0.2" ctrllimited="true" ctrlrange="-1.5708 1.5708"/>
+      <position kp="1.15" forcerange="-0.2 0.2" ctrllimited="true" ctrlrange="-1.3963 1.3963"/>
     </default>
   </default>
 
