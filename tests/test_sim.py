@@ -228,7 +228,7 @@ def test_gradients_need_one_solver_iteration():
 
 
 def test_unknown_robot_objective_and_bad_seconds():
-    with pytest.raises(InputError, match=r"unknown robot 'hexapod9' \(choose from hexapod3\)"):
+    with pytest.raises(InputError, match=rf"unknown robot 'hexapod9' \(choose from {', '.join(robots.ROBOTS)}\)"):
         robots.get_robot("hexapod9")
     with pytest.raises(InputError, match=r"unknown objective 'sideways'"):
         sim.make_objective(ROBOT, 1.0, "sideways")
@@ -300,7 +300,7 @@ def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):
 def test_cli_errors_are_one_line_exit_2(tmp_path):
     r = _cli("evaluate", "--robot", "nope", "--gait", "forward", "--seconds", "1")
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines()[-1] == "cpgjax evaluate: error: unknown robot 'nope' (choose from hexapod3)"
+    assert r.stderr.strip().splitlines()[-1] == f"cpgjax evaluate: error: unknown robot 'nope' (choose from {', '.join(robots.ROBOTS)})"
     r = _cli("grad", "--gait", "forward", "--seconds", "1.004")
     assert r.returncode == 2
     assert "seconds = 1.004 s is not a whole number of CPG steps (T = 0.01 s)" in r.stderr
