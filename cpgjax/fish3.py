@@ -68,28 +68,20 @@ LIGHT_SENSORS = ("light_l", "light_r")  # sites of mjcf/fish3.xml
 # m: a sensor facing the light reads 1/2 at this distance (cpgjax.sensors). At 5 m the
 # intensity changes by 1.3 x between the start (10 body lengths) and the light:
 # the taxis steers by bearing. At 2.9 m both fins stay braked near the start and the
-# fish crawls (docs/fish.md).
+# fish never approaches (docs/fish.md).
 LIGHT_DISTANCE = 5.0
 LIGHT_GAIN = 1.8  # rad per unit of intensity, and the pectorals' braking offset in the dark
 
-# name -> (R, X) per oscillator (caudal, pectoral_l, pectoral_r), one-line description
-_TABLE: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], str]] = {
-    "forward": ((CAUDAL_R, 0.0, 0.0), (0.0, 0.0, 0.0), "caudal fin beats, pectorals level"),
-    "turn_left": ((CAUDAL_R, 0.0, 0.0), (TURN_CAUDAL_X, TURN_PECTORAL_X, 0.0),
-                  "caudal offset left, left pectoral brakes"),
-    "turn_right": ((CAUDAL_R, 0.0, 0.0), (-TURN_CAUDAL_X, 0.0, TURN_PECTORAL_X),
-                   "caudal offset right, right pectoral brakes"),
+# name -> (R, X) per oscillator (caudal, pectoral_l, pectoral_r)
+_TABLE: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
+    "forward": ((CAUDAL_R, 0.0, 0.0), (0.0, 0.0, 0.0)),  # caudal fin beats, pectorals level
+    "turn_left": ((CAUDAL_R, 0.0, 0.0), (TURN_CAUDAL_X, TURN_PECTORAL_X, 0.0)),  # caudal left, left fin brakes
+    "turn_right": ((CAUDAL_R, 0.0, 0.0), (-TURN_CAUDAL_X, 0.0, TURN_PECTORAL_X)),
 }
+# forward, each light sensor releasing the opposite pectoral fin's brake; and the same
+# with the two sensors swapped (it turns away)
 PHOTOTAXIS = ("phototaxis", "phototaxis_swapped")
 GAITS = tuple(_TABLE) + PHOTOTAXIS
-
-
-_DESCRIBE = {"phototaxis": "forward, each light sensor releasing the opposite pectoral fin's brake",
-             "phototaxis_swapped": "phototaxis with the two light sensors swapped (turns away)"}
-
-
-def describe(name: str) -> str:
-    return _TABLE[name][2] if name in _TABLE else _DESCRIBE[_check(name)]
 
 
 def _check(name: str) -> str:
@@ -120,7 +112,7 @@ def params(name: str = "forward") -> CPGParams:
         p = params("forward")
         fb = light_feedback(-LIGHT_GAIN, 0.0) if name == "phototaxis" else light_feedback(0.0, -LIGHT_GAIN)
         return p._replace(X=np.array([0.0, LIGHT_GAIN, LIGHT_GAIN]), feedback=fb)
-    R, X, _ = _TABLE[_check(name)]
+    R, X = _TABLE[_check(name)]
     n = len(JOINTS)
     w, phi = np.zeros((n, n)), np.zeros((n, n))
     for p in (1, 2):

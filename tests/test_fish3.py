@@ -15,7 +15,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from cpgjax import fish3, media, network, robots, sim
+from cpgjax import fish3, media, network, params, robots, sim
+from cpgjax.errors import InputError
 
 SECONDS = 6.0
 CASES = fish3.GAITS  # forward, turn_left, turn_right, phototaxis, phototaxis_swapped
@@ -59,6 +60,20 @@ def test_registry_and_water(plant):
     # every body but the world is a link the water sees
     assert list(medium.links.body) == list(range(1, plant.mj_model.nbody))
     assert getattr(robots.get_robot("hexapod3"), "water", None) is None  # walkers get no medium
+
+
+def test_gaits_and_the_phototaxis_params_file(tmp_path):
+    for g in fish3.GAITS:
+        fish3.FISH3.check_config(fish3.FISH3.gait(g))
+    config = fish3.FISH3.gait("phototaxis")
+    params.save(config, tmp_path / "photo.json")
+    back = params.load(tmp_path / "photo.json")
+    assert back.params.feedback.specs == fish3.light_feedback().specs
+    np.testing.assert_array_equal(back.params.feedback.gain, [-fish3.LIGHT_GAIN] * 2 + [0.0] * 2)
+    swapped = fish3.params("phototaxis_swapped").feedback.gain
+    np.testing.assert_array_equal(swapped, [0.0] * 2 + [-fish3.LIGHT_GAIN] * 2)
+    with pytest.raises(InputError, match=r"robot 'fish3' has no gait 'walk'"):
+        fish3.FISH3.gait("walk")
 
 
 def test_about_neutrally_buoyant(plant):
