@@ -1,7 +1,7 @@
 """The boxfish robot (mjcf/fish3.xml, cpgjax/fish3.py) in its water (cpgjax/media.py).
 
 MuJoCo C: the model floats, upright, and swims with the water's forces applied by
-hand. MJX: one compiled program (module fixture) runs every case vmapped, 6 s each,
+hand, and replays an MJX run's controls to the same trajectory. MJX: one compiled program (module fixture) runs every case vmapped, 6 s each,
 from the CPG's locked cycle: the three gaits (swims forward, turns left and right) and
 phototaxis with the light sensors crossed and swapped (closed loop, the light 90
 degrees to the left). Every case carries the same four light terms (zero gains for
@@ -42,14 +42,14 @@ def runs(plant):
     def run(ps):
         def one(p):
             s = fish3.cycle_state(p, jnp.float32)
-            _, _, out = sim.rollout(plant, p, s, sim.initial_data(plant, network.output(s)), n, remat=False,
-                                    medium=medium)
-            return out.pos, out.heading, out.up_z
+            d0 = sim.initial_data(plant, network.output(s))
+            _, _, out = sim.rollout(plant, p, s, d0, n, remat=False, medium=medium)
+            return out.pos, out.heading, out.up_z, out.ctrl, d0.qpos, out.qpos
 
         return jax.vmap(one)(ps)
 
-    pos, heading, up = (np.asarray(a) for a in run(batch))
-    return {k: (pos[i], np.unwrap(heading[i]), up[i]) for i, k in enumerate(CASES)}
+    pos, heading, up, ctrl, qpos0, qpos = (np.asarray(a) for a in run(batch))
+    return {k: (pos[i], np.unwrap(heading[i]), up[i], ctrl[i], qpos0[i], qpos[i]) for i, k in enumerate(CASES)}
 
 
 def test_registry_and_water(plant):
@@ -84,8 +84,9 @@ def test_about_neutrally_buoyant(plant):
     assert 0.985 < mass / displaced < 0.995
 
 
-def _c_swim(m, ctrl_fn, seconds):
-    """MuJoCo C, the water's forces applied by hand each step (cpgjax.media's maths)."""
+def _c_swim(m, ctrl_fn, seconds, qpos0=None):
+    """MuJoCo C, the water's forces applied by hand each step (cpgjax.media's maths,
+    from the kinematics the last step left, as the MJX rollout does)."""
     links = media.links_from_model(m)
     b = links.body
 
@@ -95,6 +96,8 @@ def _c_swim(m, ctrl_fn, seconds):
         return media.forces(fish3.WATER, links, xpos, xmat.reshape(-1, 3, 3), xipos, ang, lin)
 
     d = mujoco.MjData(m)
+    if qpos0 is not None:
+        d.qpos[:] = qpos0
     mujoco.mj_forward(m, d)
     rows = []
     for k in range(round(seconds / m.opt.timestep)):
@@ -126,14 +129,14 @@ def _mean_heading(heading, plant, cycles=1):
 
 
 def test_stable_in_mjx(runs):
-    for name, (pos, heading, up) in runs.items():
+    for name, (pos, heading, up, *_) in runs.items():
         assert np.all(np.isfinite(pos)) and np.all(np.isfinite(heading)), name
         assert up.min() > 0.98, name
         assert 0.04 < pos[:, 2].min() and pos[:, 2].max() < 0.07, name  # just under the surface (0.1 m)
 
 
 def test_forward_swims(runs, plant):
-    pos, heading, _ = runs["forward"]
+    pos, heading = runs["forward"][:2]
     last = round(2.0 / plant.T)
     speed = (pos[-1, 0] - pos[-1 - last, 0]) / 2.0
     assert speed > 0.06  # m/s over the last 2 s (about 0.1 there, 0.145 when steady)
@@ -159,3 +162,13 @@ def test_phototaxis_turns_towards_the_light(runs, plant):
     light = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "light")]
     near, far = (np.linalg.norm(runs[k][0][-1] - light) for k in fish3.PHOTOTAXIS)
     assert near < far - 0.02
+
+
+def test_mjx_matches_mujoco_c_in_water(runs, plant):
+    """The turning run's controls replayed in MuJoCo C (float64), the water's forces
+    applied by hand: the same swim (measured: 3e-7 m apart after 0.32 m and 0.6 rad)."""
+    _, _, _, ctrl, qpos0, qpos = runs["turn_left"]
+    c = _c_swim(plant.mj_model, lambda t: ctrl[int(t / plant.T + 1e-6)], SECONDS, qpos0)
+    c = c[plant.substeps - 1 :: plant.substeps]  # one row per CPG step, as the rollout's
+    assert np.abs(c[:, :3] - qpos[:, :3]).max() < 1e-4
+    assert np.abs(c[:, 3:7] - qpos[:, 3:7]).max() < 1e-4
