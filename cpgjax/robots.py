@@ -185,7 +185,7 @@ HEXAPOD3 = Robot(
         JointMap("right", "right", sign=1.0),
     ),
     torso="torso",
-    gaits=gaits.GAITS,
+    gaits=gaits.BUILTIN,
     gait_fn=gaits.hexapod_gait,
     description="the seed's 3-servo micro hexapod (Thingiverse thing:5156), SG90-class servos",
     feet=("foot_lf", "foot_lb", "foot_rf", "foot_rb", "foot_ml", "foot_mr"),
