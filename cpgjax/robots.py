@@ -268,3 +268,8 @@ def resolve_robot(robot: Robot) -> tuple[Resolved, ...]:
     """Every joint map of ``robot`` against its own MJCF (read with MuJoCo's C library)."""
     m = load_model(robot.mjcf_path)
     return tuple(resolve(m, jm, robot.mjcf) for jm in robot.joints)
+
+
+# Robots defined in modules of their own, which add themselves to ROBOTS: imported
+# last, as they build on the classes above (and may be imported first themselves).
+from cpgjax import fish3 as _fish3  # noqa: E402, F401
