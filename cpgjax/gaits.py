@@ -90,9 +90,37 @@ def locked_phases(name: str) -> np.ndarray:
     return np.array(_HEXAPOD_TABLE[_check(name)][1])
 
 
-def hexapod_gait(name: str, omega: float = DEFAULT_OMEGA, T: float = DEFAULT_T) -> CPGConfig:
-    """A whole params file for a built-in gait: params, locked phases, robot at rest."""
+def hexapod_gait(name: str, omega: float = DEFAULT_OMEGA, T: float = DEFAULT_T, model: str = "phase") -> CPGConfig:
+    """A whole params file for a built-in gait: params, locked phases, robot at rest.
+    ``model`` "hopf" gives the same gait as Hopf oscillators (:func:`as_hopf`)."""
     n = len(HEXAPOD_JOINTS)
     z = np.zeros(n)
     init = CPGState(phi=locked_phases(name), r=z, dr=z, x=z, dx=z)
-    return validate(CPGConfig(HEXAPOD_JOINTS, hexapod_params(name, omega), init, T, name=name), f"gait '{name}'")
+    config = validate(CPGConfig(HEXAPOD_JOINTS, hexapod_params(name, omega), init, T, name=name), f"gait '{name}'")
+    if model == "phase":
+        return config
+    if model == "hopf":
+        return as_hopf(config)
+    raise InputError(f"built-in gaits exist for models {', '.join(GAIT_MODELS)}, not '{model}': start from a params file")
+
+
+GAIT_MODELS = ("phase", "hopf")
+HOPF_GAMMA = 50.0  # 1/(rad^2 s): radial rate 2 gamma mu is 4.4/s at the middle's 12 deg, 49/s at 40 deg
+HOPF_START_RADIUS = 0.01  # rad: the origin is a fixed point, so the ramp starts just off it
+
+
+def as_hopf(config: CPGConfig, gamma: float = HOPF_GAMMA, radius: float = HOPF_START_RADIUS) -> CPGConfig:
+    """A phase-model network without offsets as Hopf oscillators: mu = R^2, the same
+    omega, couplings and biases (in phase terms Hopf's coupling is scaled by r_j / r_i,
+    the phase model's by r_j), starting at ``radius`` on the initial phases."""
+    p = config.params
+    if getattr(p, "drive", None) is not None or np.any(np.asarray(p.X) != 0):
+        raise InputError("only a phase network without drive maps or offsets (X = 0) has a Hopf equivalent")
+    from cpgjax.oscillators import hopf
+
+    params = hopf.Params(mu=np.square(np.asarray(p.R, float)), omega=np.asarray(p.omega, float), gamma=np.float64(gamma),
+                         w=np.asarray(p.w, float), phi=np.asarray(p.phi, float))
+    phi0 = np.asarray(config.init.phi, float)
+    init = hopf.State(x=radius * np.cos(phi0), y=radius * np.sin(phi0))
+    return validate(config.replace(params=params, init=init, model="hopf", name=f"{config.name}_hopf" if config.name else None),
+                    f"gait '{config.name}' as hopf")

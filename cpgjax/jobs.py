@@ -52,10 +52,40 @@ _LIMITS = {
     "off_hi": (0.0, 1.0),
     "width": (0.0, drive_mod.MAX_DRIVE),
 }
+# The other models' params files ask only for finite numbers (and > 0 for time
+# constants and rates): their boxes are held to these, a unit mistake past them.
+MODEL_LIMIT = 1e6
+_MODEL_MIN_POSITIVE = 1e-6
+
+
+def _model_fields(model: str) -> tuple[str, ...]:
+    """What [[vary]] may name for ``model``: the phase model's fields and drive maps, or
+    the model's Params fields."""
+    from cpgjax.oscillators import MODELS
+
+    return params_mod.NAMES if model == "phase" else tuple(MODELS[model].PARAM_SHAPES)
+
+
+def _kind(model: str, field: str) -> str:
+    """"vector" (one per oscillator), "matrix" (TO<FROM) or "scalar"."""
+    from cpgjax.oscillators import MODELS
+
+    if model == "phase":
+        return "vector" if field in _VECTOR else "matrix" if field in _MATRIX else "scalar"
+    return {"n": "vector", "nn": "matrix", "": "scalar"}[MODELS[model].PARAM_SHAPES[field]]
+
+
+def _limits(model: str, field: str) -> tuple[float, float]:
+    from cpgjax.oscillators import MODELS
+
+    if model == "phase":
+        return _LIMITS[field]
+    return (_MODEL_MIN_POSITIVE if field in MODELS[model].POSITIVE else -MODEL_LIMIT, MODEL_LIMIT)
 
 _TOP = {
     "name": str,
     "robot": str,
+    "model": str,
     "objective": str,
     "start": str,
     "horizon": float,
@@ -123,6 +153,7 @@ class Job:
     robot: str
     objective: str
     start: str
+    model: str | None  # the oscillator model; None takes the start's
     horizon: float
     method: str
     population: int
@@ -170,7 +201,12 @@ def _positive(value, key: str, source: str):
     return value
 
 
-def _vary(items: list, source: str) -> tuple[VarySpec, ...]:
+def _vary(items: list, source: str, model: str | None) -> tuple[VarySpec, ...]:
+    from cpgjax.oscillators import MODELS
+
+    # Without a model key the start file decides; make_space checks the name against it.
+    names = _model_fields(model) if model is not None else tuple(dict.fromkeys(
+        params_mod.NAMES + tuple(f for m in MODELS.values() if hasattr(m, "PARAM_SHAPES") for f in m.PARAM_SHAPES)))
     if not items:
         raise JobError(f"{source}: key 'vary' must list at least one parameter to optimise")
     out = []
@@ -180,9 +216,10 @@ def _vary(items: list, source: str) -> tuple[VarySpec, ...]:
             raise JobError(f"{source}: key '{key}' must be a table ([[vary]])")
         _check_table(item, _VARY, source, f"{key}.")
         if "param" not in item:
-            raise JobError(f"{source}: missing key '{key}.param' (one of {', '.join(params_mod.NAMES)})")
-        if item["param"] not in params_mod.NAMES:
-            raise JobError(f"{source}: key '{key}.param' = '{item['param']}' is not one of {', '.join(params_mod.NAMES)}")
+            raise JobError(f"{source}: missing key '{key}.param' (one of {', '.join(names)})")
+        if item["param"] not in names:
+            of = f" (model '{model}')" if model is not None else ""
+            raise JobError(f"{source}: key '{key}.param' = '{item['param']}' is not one of {', '.join(names)}{of}")
         if "bounds" not in item:
             raise JobError(f"{source}: missing key '{key}.bounds' ([low, high])")
         b = item["bounds"]
@@ -226,6 +263,11 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
     _check_table(raw.get("sep_cmaes", {}), _CMAES, source, "sep_cmaes.")
     _check_hybrid(raw.get("hybrid", {}), source)
     early_stop(raw, source)
+    from cpgjax.oscillators import MODELS
+
+    model = raw.get("model")
+    if model is not None and model not in MODELS:
+        raise JobError(f"{source}: key 'model' = '{model}' is not one of {', '.join(MODELS)}")
     method = raw.get("method", "gradient")
     if method not in CHOICES:
         raise JobError(f"{source}: key 'method' = '{method}' is not one of {', '.join(CHOICES)}")
@@ -246,6 +288,7 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         robot=raw["robot"],
         objective=raw["objective"],
         start=raw.get("start", "forward"),
+        model=model,
         horizon=float(_positive(raw["horizon"], "horizon", source)),
         method=method,
         population=_positive(raw.get("population", 16), "population", source),
@@ -259,7 +302,7 @@ def from_raw(raw: dict, source: str = "job", folder: str = ".") -> Job:
         budget_iterations=budget.get("iterations"),
         gradient=grad,
         cmaes=raw.get("cmaes", {}),
-        vary=_vary(raw["vary"], source),
+        vary=_vary(raw["vary"], source, model),
         raw=raw,
         folder=folder,
     )
@@ -350,9 +393,13 @@ def load(path: str | Path) -> Job:
 
 
 def start_config(job: Job) -> CPGConfig:
-    """The start gait: a built-in gait name, or a params file relative to the job file."""
+    """The start gait: a built-in gait name (as the job's model, default phase), or a
+    params file relative to the job file (its model must be the job's, if it names one)."""
     if job.start in gaits.GAITS:
-        return gaits.hexapod_gait(job.start)
+        try:
+            return gaits.hexapod_gait(job.start, model=job.model or "phase")
+        except InputError as err:
+            raise JobError(f"{job.source}: key 'model': {err}") from None
     path = Path(job.folder) / job.start
     if not path.exists():
         raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.GAITS)}) nor a file")
@@ -360,22 +407,22 @@ def start_config(job: Job) -> CPGConfig:
         config = params_mod.load(path)
     except InputError as err:
         raise JobError(f"{job.source}: key 'start': {err}") from None
-    if config.model != "phase":
-        raise JobError(f"{job.source}: key 'start': {path} is for model '{config.model}'; jobs tune the phase model only")
+    if job.model is not None and config.model != job.model:
+        raise JobError(f"{job.source}: key 'start': {path} is for model '{config.model}', the job's key 'model' says '{job.model}'")
     return config
 
 
-def _entry_index(field: str, entry: str, joints: tuple[str, ...], key: str, source: str) -> tuple[tuple[int, ...], float]:
+def _entry_index(field: str, kind: str, entry: str, joints: tuple[str, ...], key: str, source: str) -> tuple[tuple[int, ...], float]:
     sign = 1.0
     text = entry.strip()
     if text.startswith("-"):
         sign, text = -1.0, text[1:].strip()
     where = {j: i for i, j in enumerate(joints)}
-    if field in _VECTOR:
+    if kind == "vector":
         if text not in where:
             raise JobError(f"{source}: key '{key}' names joint '{text}', not one of {', '.join(joints)}")
         return (where[text],), sign
-    if field in _MATRIX:
+    if kind == "matrix":
         i, sep, j = text.partition("<")
         i, j = i.strip(), j.strip()
         if not sep or i not in where or j not in where:
@@ -412,21 +459,25 @@ def make_space(job: Job, start: CPGConfig):
     for k, v in enumerate(job.vary):
         key = f"vary[{k}]"
         lo, hi = v.bounds
+        if v.param not in _model_fields(start.model):
+            raise JobError(f"{job.source}: key '{key}.param' = '{v.param}' is not a parameter of model '{start.model}' "
+                           f"(the start's; choose from {', '.join(_model_fields(start.model))})")
+        kind = _kind(start.model, v.param)
         if v.param in drive_mod.FIELDS and start.params.drive is None:
             raise JobError(f"{job.source}: key '{key}.param' = '{v.param}' is a drive-map coefficient, but the start "
                            f"'{job.start}' has no drive maps (start from a cpgjax.params/2 file with a 'drive' object)")
-        lim_lo, lim_hi = _LIMITS[v.param]
+        lim_lo, lim_hi = _limits(start.model, v.param)
         if lo < lim_lo or hi > lim_hi:
             raise JobError(f"{job.source}: key '{key}.bounds' [{lo:g}, {hi:g}] leaves the valid range [{lim_lo:g}, {lim_hi:g}] of '{v.param}'")
         if v.entries is None:
-            if v.param in _SCALAR:
+            if kind == "scalar":
                 entries = [((), 1.0, v.param)]
-            elif v.param in _VECTOR:
+            elif kind == "vector":
                 entries = [((i,), 1.0, joints[i]) for i in range(n)]
             else:
                 entries = [((i, j), 1.0, f"{joints[i]}<{joints[j]}") for i in range(n) for j in range(n) if i != j]
         else:
-            entries = [(*_entry_index(v.param, e, joints, f"{key}.entries", job.source), e.strip()) for e in v.entries]
+            entries = [(*_entry_index(v.param, kind, e, joints, f"{key}.entries", job.source), e.strip()) for e in v.entries]
         for idx, sign, label in entries:
             if sign < 0 and (-hi < lim_lo or -lo > lim_hi):
                 raise JobError(f"{job.source}: key '{key}.bounds' negated for '{label}' leaves the valid range of '{v.param}'")
@@ -435,11 +486,11 @@ def make_space(job: Job, start: CPGConfig):
             seen[(v.param, idx)] = key
         if v.tied:
             labels = ",".join(label for _, _, label in entries)
-            variables.append(Variable(v.param, tuple(e[0] for e in entries), tuple(e[1] for e in entries), lo, hi, f"{v.param}[{labels}]" if v.param not in _SCALAR else v.param))
+            variables.append(Variable(v.param, tuple(e[0] for e in entries), tuple(e[1] for e in entries), lo, hi, f"{v.param}[{labels}]" if kind != "scalar" else v.param))
         else:
             for idx, sign, label in entries:
-                variables.append(Variable(v.param, (idx,), (sign,), lo, hi, f"{v.param}[{label}]" if v.param not in _SCALAR else v.param))
-    if start.params.drive is not None:
+                variables.append(Variable(v.param, (idx,), (sign,), lo, hi, f"{v.param}[{label}]" if kind != "scalar" else v.param))
+    if getattr(start.params, "drive", None) is not None:
         _check_thresholds(job, start, variables)
     return _make(start.params, variables, constrain(job))
 
@@ -485,17 +536,21 @@ def locked_init(start: CPGConfig, params: CPGParams, warmup: float) -> "CPGState
     """The start's initial state, with phases moved onto the pattern ``params`` locks into
     after ``warmup`` seconds of CPG alone (the search evaluated that pattern, so the
     exported gait should start on it). Phases are relative to the first oscillator;
-    amplitudes and offsets stay at the start's (the robot ramps up from rest)."""
+    amplitudes and offsets stay at the start's (the robot ramps up from rest). A model
+    without a phase variable keeps the start's state."""
+    import jax
     import numpy as np
 
     from cpgjax import network
+    from cpgjax.oscillators import MODELS, has_phase
 
-    if warmup <= 0:
+    m = MODELS[start.model]
+    if warmup <= 0 or not has_phase(m):
         return start.init
     traj = network.simulate(start.replace(params=params), warmup)
-    phi = np.asarray(traj.state.phi[-1], float)
+    phi = np.asarray(network.phase(traj.state)[-1], float)
     rel = np.mod(phi - phi[0] + np.pi, 2 * np.pi) - np.pi
-    return start.init._replace(phi=rel)
+    return jax.tree.map(lambda a: np.asarray(a, float), m.set_phase(start.init, rel))
 
 
 def _metrics(rep: dict) -> dict:

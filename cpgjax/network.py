@@ -21,7 +21,7 @@ import numpy as np
 from cpgjax import drive as drive_mod
 from cpgjax import integrate
 from cpgjax.errors import InputError, ParamsError
-from cpgjax.oscillators import MODELS, is_map
+from cpgjax.oscillators import MODELS, has_phase, is_map, model_of
 from cpgjax.params import MAX_STATE, CPGConfig, CPGParams, CPGState, numbers_only
 
 # Steps one rollout may take: 27.8 h at the seed's T = 0.01 s, about 0.6 GB of float32
@@ -37,15 +37,15 @@ def _model(model: str):
         raise InputError(f"unknown oscillator model '{model}' (choose from {', '.join(MODELS)})") from None
 
 
-def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str = "phase", drive=None) -> CPGState:
-    """Advance the network by ``dt`` seconds (the model's Params and State pytrees);
-    params with drive maps run at ``drive`` (held over the step), params without
-    ignore it.
+def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: str | None = None, drive=None) -> CPGState:
+    """Advance the network by ``dt`` seconds (the model's Params and State pytrees;
+    ``model`` defaults to the one ``params`` belong to); params with drive maps run
+    at ``drive`` (held over the step), params without ignore it.
 
     A map model (Rulkov) advances one iteration of its own rule; ``dt`` then only
     labels time, and ``method`` must be the default.
     """
-    m = _model(model)
+    m = _model(model_of(params) if model is None else model)
     if is_map(m):
         if method != "euler":
             raise InputError(f"model '{model}' is a discrete map: it has its own step rule, not integration method '{method}'")
@@ -55,9 +55,33 @@ def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: s
     return integrate.get(method)(lambda s: m.derivative(params, s), state, dt)
 
 
-def output(state: CPGState, model: str = "phase"):
-    """Joint set-points, rad."""
-    return _model(model).output(state)
+def output(state: CPGState, model: str | None = None):
+    """Joint set-points, rad (``model`` defaults to the one ``state`` belongs to)."""
+    return _model(model_of(state) if model is None else model).output(state)
+
+
+def phase(state: CPGState):
+    """The units' phases, rad, (..., N); NaN for a model without a phase variable
+    (neurons: their cycle has no angle to read)."""
+    m = MODELS[model_of(state)]
+    if not has_phase(m):
+        return jnp.full_like(m.output(state), jnp.nan)
+    return m.phase(state)
+
+
+def shift(state: CPGState, delta) -> CPGState:
+    """The state moved along its cycle so that the first unit's phase is ``delta``
+    (relative phases and amplitudes kept): how a simulation spreads its starts. A
+    model without a phase comes back unchanged (:func:`check_starts` allows it one
+    start)."""
+    m = MODELS[model_of(state)]
+    return m.shift(state, delta) if has_phase(m) else state
+
+
+def check_starts(model: str, n_starts: int) -> None:
+    """Several starts shift the phase (:func:`shift`): refused, in one line, for models without one."""
+    if n_starts > 1 and not has_phase(_model(model)):
+        raise InputError(f"model '{model}' has no phase variable to spread {n_starts} starts over the cycle: use one start (n_starts = 1)")
 
 
 class Schedule(NamedTuple):
@@ -91,13 +115,14 @@ def rollout(
     *,
     schedule: Schedule | None = None,
     method: str = "euler",
-    model: str = "phase",
+    model: str | None = None,
 ) -> Trajectory:
     """Integrate ``n_steps`` steps of ``dt``.
 
     Without a schedule, ``params`` is one parameter set. With one, every leaf of
     ``params`` has a leading axis K and ``schedule.index`` picks the set per step.
     """
+    model = model_of(params) if model is None else model
     out = _model(model).output
 
     def body(state, xs):

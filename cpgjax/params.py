@@ -98,7 +98,10 @@ NAMES = PARAM_FIELDS + drive_mod.FIELDS
 
 
 def arrays(params: CPGParams) -> dict[str, Any]:
-    """The parameter arrays by name, the drive maps' included when there are any."""
+    """The parameter arrays by name, the drive maps' included when there are any
+    (another model's Params: its fields)."""
+    if not isinstance(params, CPGParams):
+        return params._asdict()
     out = {f: getattr(params, f) for f in PARAM_FIELDS}
     if params.drive is not None:
         out.update(params.drive._asdict())
@@ -107,6 +110,8 @@ def arrays(params: CPGParams) -> dict[str, Any]:
 
 def with_arrays(params: CPGParams, **changes) -> CPGParams:
     """A copy with some arrays (by the names of :func:`arrays`) replaced."""
+    if not isinstance(params, CPGParams):
+        return params._replace(**changes)
     mine = {k: v for k, v in changes.items() if k in PARAM_FIELDS}
     maps = {k: v for k, v in changes.items() if k in drive_mod.FIELDS}
     if maps and params.drive is None:

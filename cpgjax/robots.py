@@ -117,11 +117,8 @@ class Robot:
 
     def check_config(self, config: CPGConfig) -> None:
         """A params file must name this robot's oscillators first, in this order; any
-        oscillators after them are hidden (they couple, drive no actuator). The MJX
-        rollout runs the phase model only, for now."""
-        model = getattr(config, "model", "phase")
-        if model != "phase":
-            raise InputError(f"params file is for model '{model}': the robot simulation runs the phase model only")
+        oscillators after them are hidden (they couple, drive no actuator). Any model of
+        :data:`cpgjax.oscillators.MODELS` may drive: its outputs are the set-points, rad."""
         joints, mine = tuple(config.joints), self.oscillators
         if joints[: len(mine)] == mine:
             return

@@ -389,7 +389,7 @@ def rollout(
         feet = plant.foot_geoms
         # geom_xpos is from the last substep's kinematics, one substep behind qpos.
         touch = d.geom_xpos[feet, 2] - model.geom_size[feet, 0] < 0.0
-        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, state.phi, touch, d.qpos)
+        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, network.phase(state), touch, d.qpos)
 
     if remat:
         body = jax.checkpoint(body)
@@ -461,7 +461,7 @@ def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps:
         # Re-reference the phases so the first oscillator starts at ``shift``: where in
         # its cycle a start begins then does not depend on omega through the warm-up
         # (which would add a spurious, noisy term to d objective / d omega).
-        state = state._replace(phi=state.phi - state.phi[0] + shift)
+        state = network.shift(state, shift)
         data = initial_data(plant, network.output(state), model)
         return rollout(plant, params, state, data, n_steps, events, model, **rollout_kw)[2]
 
@@ -503,17 +503,18 @@ class Push(NamedTuple):
 
 def build_events(plant: Plant, n_steps: int, pushes: Sequence[Push] = (),
                  perturbations: Sequence[network.Perturbation] = (), *, n_osc: int | None = None,
-                 drive: np.ndarray | None = None) -> Events | None:
+                 drive: np.ndarray | None = None, state_type: type = CPGState) -> Events | None:
     """Host-side: pushes, CPG state perturbations and the drive of each step (``drive``,
     (n_steps,), from :func:`cpgjax.network.drive_steps`) as :class:`Events` arrays (None
     if there are none, which keeps the rollout's compiled program the event-free one).
-    ``n_osc``: oscillators in the network (default one per actuator)."""
+    ``n_osc``: oscillators in the network (default one per actuator); ``state_type``:
+    the model's State, whose fields perturbations name."""
     if not pushes and not perturbations and drive is None:
         return None
     n = len(plant.robot.joints) if n_osc is None else n_osc
     _, sched = network.build_schedule(
         CPGParams(*(np.zeros(s) for s in [(n,), (n, n), (n, n), (n,), (n,), (), ()])),
-        n, plant.T, n_steps, (), perturbations)
+        n, plant.T, n_steps, (), perturbations, state_type=state_type)
     push = np.zeros((n_steps, 6))
     for p in pushes:
         force = np.asarray(p.force, float)
@@ -586,11 +587,12 @@ def make_objective(
         raise InputError(f"n_starts must be >= 1, got {n_starts}")
     n_warm = _whole_steps(warmup, T, "warmup")
     init = default_init(robot, objective) if init is None else init
-    init = CPGState(*(jnp.asarray(a, dtype) for a in init))
+    init = type(init)(*(jnp.asarray(a, dtype) for a in init))  # the model's State
+    network.check_starts(network.model_of(init), n_starts)
     shifts = phase_shifts(seed, n_starts, dtype)
     pick = objectives.OBJECTIVES[objective]
     levels = None if drive is None else drive_mod.per_step(drive, n_steps, T)
-    events = _as_events(build_events(plant, n_steps, pushes, n_osc=len(init.phi), drive=levels), dtype)
+    events = _as_events(build_events(plant, n_steps, pushes, n_osc=len(init[0]), drive=levels, state_type=type(init)), dtype)
 
     def with_shifts(params: CPGParams, start_shifts):
         outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
@@ -656,6 +658,7 @@ def evaluate(
     """
     _check_objective(objective)
     robot.check_config(config)
+    network.check_starts(config.model, n_starts)
     plant = load_plant(robot, float(config.T))
     n_steps = plant.steps(seconds)
     if n_steps < 1:
@@ -664,10 +667,10 @@ def evaluate(
         raise InputError(f"n_starts must be >= 1, got {n_starts}")
     n_warm = _whole_steps(warmup, plant.T, "warmup")
     levels = network.drive_steps(config.params, n_steps, plant.T, drive, config.default_drive)
-    events = build_events(plant, n_steps, pushes, perturbations, n_osc=config.n, drive=levels)
+    events = build_events(plant, n_steps, pushes, perturbations, n_osc=config.n, drive=levels, state_type=type(config.init))
     dtype = jnp.float32 if not jax.config.jax_enable_x64 else jnp.float64
     params = _as_params(config.params, dtype)
-    init = CPGState(*(jnp.asarray(a, dtype) for a in config.init))
+    init = type(config.init)(*(jnp.asarray(a, dtype) for a in config.init))
     events = _as_events(events, dtype)
     mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm, objective)
     result = {k: float(v) for k, v in mean.items()}
@@ -748,7 +751,7 @@ def to_run(plant: Plant, config: CPGConfig, outputs: SimOut, start: int = 0, dri
     n = len(pick.theta)
     t = np.arange(1, n + 1) * plant.T
     levels = None
-    if config.params.drive is not None:
+    if getattr(config.params, "drive", None) is not None:
         levels = (drive or drive_mod.constant_command(config.default_drive)).at(t)
     return runs.Run(
         joints=tuple(config.joints), t=t, theta=pick.theta, phase=pick.phase,

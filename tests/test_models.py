@@ -493,22 +493,13 @@ def test_cli_simulates_a_model_file_and_refuses_what_it_cannot_hold(tmp_path, ca
     assert "model 'leaky' differs from 'hopf'" in capsys.readouterr().err
 
 
-def test_robot_jobs_and_export_refuse_a_non_phase_model_by_name(tmp_path):
-    from cpgjax import jobs, robots
+def test_the_robot_takes_any_model_and_checks_its_joints(tmp_path):
+    """Any model may drive the hexapod (tests/test_models_sim.py runs them); its joints
+    are checked as a phase file's are."""
+    from cpgjax import robots
     from cpgjax import params as pfile
-    from cpgjax.errors import ExportError, JobError
-    from cpgjax.export import export
-    from tests._jobs import TINY_JOB
 
     p, s = _small("hopf")
     config = pfile.validate(pfile.CPGConfig(("middle", "left"), p, s, 0.01, model="hopf"))
-    with pytest.raises(InputError, match="model 'hopf': the robot simulation runs the phase model only"):
+    with pytest.raises(InputError, match="do not match robot 'hexapod3' oscillators .*: it lacks 'right'"):
         robots.get_robot("hexapod3").check_config(config)
-    with pytest.raises(ExportError, match="model 'hopf': the firmware runs the phase model only"):
-        export([config], tmp_path / "fw", names=["g"])
-    assert not (tmp_path / "fw").exists()
-    pfile.save(config, tmp_path / "h.json")
-    text = TINY_JOB.format(objective="speed", method="gradient", population=4, checkpoint_every=1, iterations=1)
-    job = jobs.loads(text.replace('start = "forward"', 'start = "h.json"'), "job.toml", str(tmp_path))
-    with pytest.raises(JobError, match="is for model 'hopf'; jobs tune the phase model only"):
-        jobs.start_config(job)

@@ -112,11 +112,17 @@ def reference(manifest: dict, runs: list[dict]) -> list[np.ndarray]:
     return out
 
 
-def _decode(lines: list[str], n: int, fixed: bool) -> tuple[np.ndarray, np.ndarray]:
+# Where theta sits in cpg_t (cpg.h), in 4-byte words per oscillator: after phi, r, dr,
+# x, dx (phase model, float or fixed point) or x, y (Hopf).
+THETA_WORD = {"phase": 5, "hopf": 2}
+
+
+def _decode(lines: list[str], n: int, fixed: bool, model: str = "phase") -> tuple[np.ndarray, np.ndarray]:
     """Cycles and theta (rad) from the report lines."""
     cycles = np.array([int(ln.split()[0]) for ln in lines], np.int64)
     raw = np.stack([np.frombuffer(bytes.fromhex(ln.split()[1]), np.uint8) for ln in lines])
-    block = raw[:, 20 * n : 24 * n].copy()
+    k = THETA_WORD[model]
+    block = raw[:, 4 * k * n : 4 * (k + 1) * n].copy()
     if fixed:
         theta = block.view("<i4").astype(np.float64) / 2.0**24
     else:
@@ -371,7 +377,7 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
         gcc = _tool("gcc", "gcc")
         _run([gcc, *HOST_CFLAGS, *inc, *srcs, "-lm", "-o", str(tmp / "host_check")], "host gcc build", tmp)
         host_lines = _run([str(tmp / "host_check")], "host run", tmp).splitlines()
-        _, host_theta = _decode(host_lines, n, fixed)
+        _, host_theta = _decode(host_lines, n, fixed, configs[0].model)
         host_err = np.abs(host_theta - ref_all)
         result["host_max_err_rad"] = float(host_err.max())
         result["host_max_err_rad_per_run"] = [float(np.abs(a - b).max()) for a, b in zip(_split(host_theta, runs), refs)]
@@ -390,7 +396,7 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
             max_cycles = total_steps * 400_000 + 10_000_000
             lines = _run([str(tmp / "simrun"), str(elf), str(addr), str(size), str(max_cycles)], "simavr run", tmp, timeout=600).splitlines()
             lines = [ln for ln in lines if re.match(r"\d+ [0-9a-f]+$", ln)]
-            cycles, avr_theta = _decode(lines, n, fixed)
+            cycles, avr_theta = _decode(lines, n, fixed, configs[0].model)
             avr_err = np.abs(avr_theta - ref_all)
             # Cycles of cpg_step only: the first report of each run is cpg_init.
             step_mask = np.ones(len(cycles), bool)

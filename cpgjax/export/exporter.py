@@ -46,10 +46,18 @@ RAM_BUDGET_BYTES = 1024
 # Cycle-cost model for the budget check before anything is built, fitted to the
 # counts benchmarks/firmware.py measures in simavr (avr-gcc 5.4, -Os). The checker
 # reports the measured figure; this is only the gate.
+# Hopf (float): fitted the same way (benchmarks/firmware.py --hopf).
+HOPF_BASE, HOPF_PER_OSC, HOPF_PER_ZERO, HOPF_PER_EDGE = 900, 1500, 40, 1000
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
+    "hopf": dict(base=HOPF_BASE, per_osc=HOPF_PER_OSC, per_zero=HOPF_PER_ZERO, per_edge=HOPF_PER_EDGE),
 }
+
+# The models the firmware runs: the phase model (float or fixed point) and Hopf
+# (float: no transcendental function per step, the couplings' cos and sin come from
+# the host). Kuramoto, Matsuoka, leaky and Rulkov are not exported yet.
+EXPORT_MODELS = ("phase", "hopf")
 
 # Flash the tables may take: the BT board leaves 28,672 B for a sketch, and the
 # code, the Arduino core and Serial take about 8 KB of it (sketch_flash_bytes).
@@ -90,19 +98,23 @@ def params_hash(configs: Sequence[CPGConfig]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def estimate_cycles(mode: str, n: int, edges: int) -> int:
-    c = COST[mode]
+def estimate_cycles(mode: str, n: int, edges: int, model: str = "phase") -> int:
+    c = COST["hopf" if model == "hopf" else mode]
     return int(c["base"] + c["per_osc"] * n + c["per_edge"] * edges + c["per_zero"] * (n * n - edges))
 
 
-def estimate_ram(n: int) -> int:
+def estimate_ram(n: int, model: str = "phase") -> int:
     """sizeof(cpg_t), the static new-phase scratch and cpg_step's frame (64 B covers
     the measured 54-92 B of -fstack-usage)."""
+    if model == "hopf":  # x, y, theta and two scratch arrays
+        return (12 * n + 1) + 8 * n + 64
     return (24 * n + 1) + 4 * n + 64
 
 
-def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int) -> int:
+def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int, model: str = "phase") -> int:
     """Bytes of the gait, init and (fixed point) edge and sine tables."""
+    if model == "hopf":
+        return n_gaits * (4 * (2 * n * n + 2 * n + 1) + 8 * n)
     init = 20 * n
     if mode == "float":
         return n_gaits * (4 * (2 * n * n + 3 * n + 2) + init)
@@ -125,12 +137,14 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
         raise ExportError(f"{len(configs)} gaits: the firmware numbers gaits with uint8_t (at most 255)")
     for c, name in zip(configs, names):
         _c.check_identifier(name, "gait name")
-        if c.model != "phase":
-            raise ExportError(f"gait '{name}' is for model '{c.model}': the firmware runs the phase model only")
+        if c.model not in EXPORT_MODELS:
+            raise ExportError(f"gait '{name}' is for model '{c.model}': the firmware runs models {', '.join(EXPORT_MODELS)} only")
+        if c.model != configs[0].model:
+            raise ExportError(f"gait '{name}' is for model '{c.model}', gait '{names[0]}' for '{configs[0].model}': one firmware runs one model")
     _c.check_unique(list(names), "gait name")
     out = [validate(c, f"gait '{name}'") for c, name in zip(configs, names)]
     for cfg, name in zip(out, names):
-        if not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
+        if cfg.model == "phase" and not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
             raise ExportError(f"gait '{name}': drive maps are not exported yet")
     first = out[0]
     for joint in first.joints:
@@ -144,11 +158,12 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
     if first.n > 255:
         raise ExportError(f"{first.n} oscillators: the firmware indexes them with uint8_t (at most 255)")
     for cfg, name in zip(out, names):
-        for field in ("omega", "w", "phi", "R", "X", "a_r", "a_x"):
+        fields = ("omega", "w", "phi", "R", "X", "a_r", "a_x") if cfg.model == "phase" else cfg.params._fields
+        for field in fields:
             v = np.asarray(getattr(cfg.params, field), float)
             if np.any(np.abs(v) > 3e38):
                 raise ExportError(f"gait '{name}': field '{field}' does not fit a float")
-        for field in ("phi", "r", "dr", "x", "dx"):
+        for field in cfg.init._fields:
             v = np.asarray(getattr(cfg.init, field), float)
             if np.any(np.abs(v) > 3e38):
                 raise ExportError(f"gait '{name}': field 'init.{field}' does not fit a float")
@@ -158,21 +173,22 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
 def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
     n = configs[0].n
     T = configs[0].T
-    cycles = max(estimate_cycles(mode, n, _edges(c)) for c in configs)
+    model = configs[0].model
+    cycles = max(estimate_cycles(mode, n, _edges(c), model) for c in configs)
     budget = int(TIME_BUDGET_FRACTION * T * F_CPU)
-    hint = "" if mode == "fixed" else "; try --fixed-point"
+    hint = "" if mode == "fixed" or model != "phase" else "; try --fixed-point"
     if cycles > budget:
         raise ExportError(
             f"network of {n} oscillators with {max(_edges(c) for c in configs)} couplings needs about {cycles} cycles "
             f"per update in {mode} mode, over the budget of {budget} ({TIME_BUDGET_FRACTION:g} of T = {T:g} s at 16 MHz){hint}"
         )
-    flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs))
+    flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs), model)
     if flash > FLASH_BUDGET_BYTES:
         raise ExportError(
             f"{len(configs)} gaits of {n} oscillators need about {flash} B of tables in flash, over the budget of "
             f"{FLASH_BUDGET_BYTES} B{hint}"
         )
-    ram = estimate_ram(n)
+    ram = estimate_ram(n, model)
     if ram > RAM_BUDGET_BYTES:
         raise ExportError(f"network of {n} oscillators needs about {ram} B of SRAM, over the budget of {RAM_BUDGET_BYTES} B")
     return cycles, ram
@@ -226,6 +242,41 @@ def _float_types() -> str:
 typedef struct {
     float phi[CPG_N], r[CPG_N], dr[CPG_N], x[CPG_N], dx[CPG_N];
 } cpg_init_t;"""
+
+
+def _hopf_types() -> str:
+    return """typedef struct {
+    float mu[CPG_N];          /* squared amplitude of the limit cycle, rad^2 */
+    float omega[CPG_N];       /* angular frequency, rad/s */
+    float gamma;              /* convergence rate to the limit cycle, 1/(rad^2 s) */
+    float wc[CPG_N][CPG_N];   /* w_ij cos(phi_ij), 1/s */
+    float ws[CPG_N][CPG_N];   /* w_ij sin(phi_ij), 1/s */
+} cpg_gait_t;
+
+typedef struct {
+    float x[CPG_N], y[CPG_N];
+} cpg_init_t;"""
+
+
+def _hopf_data(configs, names, sources) -> str:
+    f = _c.float32
+    gaits, inits = [], []
+    for cfg, name, src in zip(configs, names, sources):
+        p, s = cfg.params, cfg.init
+        w, phi = np.asarray(p.w, float), np.asarray(p.phi, float)
+        gaits.append(
+            f"    /* {_c.comment(f'CPG_GAIT_{name.upper()}: {src}; hopf, gamma = {float(p.gamma):g}')} */\n    {{\n"
+            f"        {_c.array(p.mu, f)},\n"
+            f"        {_c.array(p.omega, f)},\n"
+            f"        {f(p.gamma)},\n"
+            f"        {_c.matrix(w * np.cos(phi), f, '            ')},\n"
+            f"        {_c.matrix(w * np.sin(phi), f, '            ')}\n    }}"
+        )
+        inits.append(f"    /* CPG_GAIT_{name.upper()} */\n    {{ {_c.array(s.x, f)}, {_c.array(s.y, f)} }}")
+    return (
+        "static const cpg_gait_t cpg_gaits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(gaits) + "\n};\n\n"
+        "static const cpg_init_t cpg_inits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(inits) + "\n};"
+    )
 
 
 def _fixed_types(shift: int, n_edges: int, c_shifts) -> str:
@@ -359,7 +410,9 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
     cfg0 = configs[0]
     n = cfg0.n
     T = cfg0.T
-    if mode == "fixed":
+    if cfg0.model == "hopf":
+        types, data = _hopf_types(), _hopf_data(configs, names, sources)
+    elif mode == "fixed":
         enc = fixed.encode(configs, names)
         types, data = _fixed_types(enc["shift"], len(enc["edges"]), enc["c_shifts"]), _fixed_data(configs, names, sources, enc)
     else:
@@ -374,6 +427,7 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         format_version=HEADER_FORMAT_VERSION,
         sha256=sha,
         fixed_point=1 if mode == "fixed" else 0,
+        model_hopf=1 if cfg0.model == "hopf" else 0,
         n=n,
         n_gaits=len(configs),
         T_literal=_c.float32(T),
@@ -471,6 +525,8 @@ def export(
     mode = "fixed" if fixed_point else "float"
     sketch = _check_out(out)
     configs = _check_configs(configs, names)
+    if fixed_point and configs[0].model != "phase":
+        raise ExportError(f"--fixed-point exports the phase model only; model '{configs[0].model}' exports as float")
     cycles, ram = _check_budget(configs, mode)
     if isinstance(robot, str):
         from cpgjax import robots
@@ -490,6 +546,7 @@ def export(
         "format": FORMAT,
         "cpgjax_version": __version__,
         "mode": mode,
+        "model": configs[0].model,
         "sha256": sha,
         "sketch": f"{sketch}.ino",
         "robot": robot_name,
@@ -500,7 +557,7 @@ def export(
     files = {
         "cpg_gaits.h": header,
         "cpg.h": _template("cpg.h"),
-        "cpg.c": _template("cpg_fixed.c" if fixed_point else "cpg_float.c"),
+        "cpg.c": _cpg_c(mode, configs[0].model),
         "cpg_servo.h": _template("cpg_servo.h"),
         "cpg_servo.c": _template("cpg_servo.c"),
         f"{sketch}.ino": Template(_template("sketch.ino")).substitute(
@@ -510,6 +567,13 @@ def export(
     }
     _write_folder(out, files)
     return ExportResult(out, tuple(sorted(files)), mode, sha, cycles, ram)
+
+
+def _cpg_c(mode: str, model: str) -> str:
+    """The C update of the model, with (float) the servo mapping both models share."""
+    if mode == "fixed":
+        return _template("cpg_fixed.c")
+    return _template("cpg_hopf.c" if model == "hopf" else "cpg_float.c") + _template("cpg_servo_us_float.c")
 
 
 def load_manifest(folder: str | os.PathLike) -> dict:

@@ -90,15 +90,22 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
     n_steps = max(int(round(horizon / start.T)), 1)
     if objective == "track":
         init = jax.tree.map(jnp.asarray, start.init)
-        ref = network.rollout(target.params, init, start.T, n_steps).theta
+        # The target plays the phase model's gait; another model's start tracks it from the gait's own state.
+        ref = network.rollout(target.params, init if start.model == "phase" else jax.tree.map(jnp.asarray, target.init),
+                              start.T, n_steps).theta
 
         def fn(p: CPGParams):
-            p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
-            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, n_steps).theta
+            if start.model == "phase":
+                p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
+            dtype = jnp.result_type(*jax.tree.leaves(p))
+            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(dtype), init), start.T, n_steps).theta
             return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
 
         return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s", unit="rad²")
     if objective == "quadratic":
+        if start.model != "phase":
+            raise JobError(f"{source}: key 'objective' = 'quadratic' measures distance to a phase-model gait's parameters; "
+                           f"the start is model '{start.model}' (use 'track')")
         ref_p = target.params
 
         def fn(p: CPGParams):

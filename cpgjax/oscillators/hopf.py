@@ -69,3 +69,18 @@ def output(state: State):
 def phase(state):
     """The oscillators' phases, rad (for run files and phase plots)."""
     return jnp.arctan2(state.y, state.x)
+
+
+def shift(state, delta):
+    """Every oscillator rotated by one angle, so that the first one's phase is
+    ``delta``: radii and relative phases kept. A rotation, not a square root, so its
+    gradient is finite even for an oscillator at the origin."""
+    a = delta - jnp.arctan2(state.y[0], state.x[0])
+    c, s = jnp.cos(a), jnp.sin(a)
+    return State(x=c * state.x - s * state.y, y=s * state.x + c * state.y)
+
+
+def set_phase(state, phi):
+    """The same radii at phases ``phi``."""
+    r = jnp.hypot(state.x, state.y)
+    return State(x=r * jnp.cos(phi), y=r * jnp.sin(phi))

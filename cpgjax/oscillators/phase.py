@@ -45,3 +45,12 @@ def output(state: CPGState):
 def phase(state):
     """The oscillators' phases, rad (for run files and phase plots)."""
     return state.phi
+
+
+def shift(state, delta):
+    """Phases moved so that the first oscillator's is ``delta``; amplitudes kept."""
+    return state._replace(phi=state.phi - state.phi[0] + delta)
+
+
+def set_phase(state, phi):
+    return state._replace(phi=phi)

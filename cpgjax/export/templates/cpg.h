@@ -1,4 +1,5 @@
-/* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase,
+/* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase (or,
+ * with CPG_MODEL_HOPF, the Hopf oscillators of cpgjax.oscillators.hopf),
  * advanced by one explicit Euler step of CPG_T seconds from the old state (the
  * seed's listing with its new_* arrays), and switched between the exported gaits.
  * Portable C99; on AVR the gait tables stay in flash (see cpg_gaits.h).
@@ -14,7 +15,16 @@
 extern "C" {
 #endif
 
-#if CPG_FIXED_POINT
+#if CPG_MODEL_HOPF
+/* Hopf oscillators (cpgjax.oscillators.hopf): the Cartesian state, rad; theta = x. */
+typedef struct {
+    float x[CPG_N];
+    float y[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_FIXED_POINT
 /* Phases in 2^32 units per turn, so wrapping is free and exact. r, x in Q26 rad;
  * dr, dx are stored as the change per step (T * rate, Q26 rad) so the Euler update
  * of r and x is one addition. theta in Q24 rad. */
