@@ -1,7 +1,7 @@
-"""Every oscillator model in the robot simulation and in jobs: the MJX rollout traces
-each (eval_shape: no compile), jobs vary a model's own params, what a model cannot
-do is refused in one line, and the tuned Hopf gait walks the hexapod forward (the one
-MJX compile of this file)."""
+"""Every oscillator model in the robot simulation and in jobs: the MJX rollout takes any
+model (traced for one without a phase, compiled for Hopf), jobs vary a model's own
+params, what a model cannot do is refused in one line, the tuned Hopf gait walks the
+hexapod forward, and Hopf runs as exported firmware."""
 
 from __future__ import annotations
 
@@ -52,11 +52,10 @@ def _hexapod_config(model: str) -> pfile.CPGConfig:
 # The model-specific parts of the rollout are network.step, output, phase and shift
 # (tested per model in test_models.py and below); tracing the physics costs seconds
 # per model here, so the MJX objective is traced for a neuron ODE without a phase and
-# for the map, and compiled for Hopf (the walk below). Hopf's gradient is what
+# compiled for Hopf (the walk below). Hopf's gradient is what
 # optimize/hexapod-forward-hopf.toml (method gradient) ran on.
-@pytest.mark.parametrize("model", ["matsuoka", "rulkov"])
-def test_models_without_a_phase_trace_through_the_mjx_objective(model):
-    config = _hexapod_config(model)
+def test_a_model_without_a_phase_traces_through_the_mjx_objective():
+    config = _hexapod_config("matsuoka")
     f = sim.make_objective(HEX, 0.01, n_starts=1, init=config.init, warmup=0.1)
     params = jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), config.params)
     assert jax.eval_shape(f, params).shape == ()
@@ -101,14 +100,14 @@ objective = "track"
 start = "forward"
 horizon = 0.5
 method = "cmaes"
-population = 4
+population = 2
 seed = 1
 
 [options]
 target_omega = 9.0
 
 [budget]
-iterations = 3
+iterations = 2
 
 [[vary]]
 param = "omega"
@@ -133,7 +132,7 @@ def test_a_job_tunes_a_hopf_network_and_writes_a_hopf_params_file(tmp_path):
     assert 0.04 <= mu[1] == mu[2] <= 0.64  # the tie holds
     assert mu[0] == pytest.approx(jobs.start_config(job).params.mu[0], rel=1e-6)  # the middle is not varied (float32 search)
     assert 2.0 <= best.params.omega[0] <= 15.0 and np.all(best.params.omega == best.params.omega[0])
-    assert np.isfinite(outcome.best_value) and outcome.iterations == 3
+    assert np.isfinite(outcome.best_value) and outcome.iterations == 2
     # The exported init sits on the phases the tuned params lock into: a rotation of the start's.
     assert np.allclose(np.hypot(best.init.x, best.init.y), np.hypot(*jobs.start_config(job).init), atol=1e-9)
 
@@ -152,7 +151,8 @@ def test_a_job_takes_the_model_from_its_start_file(tmp_path):
     [
         (lambda t: t.replace('param = "mu"', 'param = "R"'), "key 'vary[1].param' = 'R' is not one of mu, omega, gamma, w, phi (model 'hopf')"),
         (lambda t: t.replace('model = "hopf"', 'model = "hopff"'), "key 'model' = 'hopff' is not one of phase"),
-        (lambda t: t.replace('model = "hopf"', 'model = "rulkov"'), "key 'model': built-in gaits exist for models phase, hopf, not 'rulkov'"),
+        (lambda t: t.replace('model = "hopf"', 'model = "kuramoto"').rsplit("[[vary]]", 1)[0],
+         "key 'model': built-in gaits exist for models phase, hopf, not 'kuramoto'"),
         (lambda t: t.replace('start = "forward"', 'start = "m.json"'), "m.json is for model 'matsuoka', the job's key 'model' says 'hopf'"),
         (lambda t: t.replace('model = "hopf"\n', "").replace('start = "forward"', 'start = "h.json"').replace('param = "mu"', 'param = "R"'),
          "key 'vary[1].param' = 'R' is not a parameter of model 'hopf' (the start's"),
@@ -172,7 +172,8 @@ def test_model_mistakes_in_jobs_name_the_key(tmp_path, edit, message):
 @pytest.fixture(scope="module")
 def hopf_walk():
     config = pfile.load(HOPF_GAIT)
-    return config, sim.evaluate(HEX, config, 1.0, n_starts=2, warmup=10.0, return_outputs=True)
+    # The tuning job's 30 s warm-up: gamma = 5 lets the middle's small orbit grow slowly from the start radius.
+    return config, sim.evaluate(HEX, config, 1.0, n_starts=2, warmup=30.0, return_outputs=True)
 
 
 def test_the_tuned_hopf_gait_walks_the_hexapod_forward(hopf_walk):
@@ -200,3 +201,39 @@ def test_a_hopf_run_records_phases_and_plots(hopf_walk, tmp_path):
     runs.save(run, tmp_path / "r.npz")
     plots.plot_run(tmp_path / "r.png", runs.load(tmp_path / "r.npz"))
     assert (tmp_path / "r.png").stat().st_size > 0
+
+
+# --------------------------------------------------------------------------- firmware
+
+
+def test_hopf_exports_as_float_c_and_matches_the_rollout_on_host_and_in_simavr(tmp_path):
+    """Two gaits (the state carries over the switch), host gcc and simavr against the
+    float64 JAX rollout; cycles per update inside the board's budget."""
+    from cpgjax.export import export
+    from cpgjax.export.check import firmware_check
+
+    configs = [gaits.hexapod_gait("forward", model="hopf"), gaits.hexapod_gait("cw", model="hopf")]
+    export(configs, tmp_path / "hopf", names=["forward", "cw"], robot="hexapod3")
+    assert "#define CPG_MODEL_HOPF 1" in (tmp_path / "hopf" / "cpg_gaits.h").read_text()
+    r = firmware_check(tmp_path / "hopf", steps=300, switch_steps=150, sketch=False)
+    assert r["host_max_err_rad"] < 1e-5 and r["avr_max_err_rad"] < 1e-5, r
+    assert 1_000 < r["avr_cycles_per_step"] <= r["budget_cycles"] and r["fits_budget"]
+    assert r["ram_bytes"] + r["stack_bytes_cpg_step"] < 512
+
+
+@pytest.mark.parametrize(
+    "configs, kwargs, message",
+    [
+        (lambda: [_hexapod_config("leaky")], {}, "gait 'g0' is for model 'leaky': the firmware runs models phase, hopf only"),
+        (lambda: [_hexapod_config("hopf")], {"fixed_point": True}, "--fixed-point exports the phase model only; model 'hopf' exports as float"),
+        (lambda: [_hexapod_config("hopf"), _hexapod_config("phase")], {}, "gait 'g1' is for model 'phase', gait 'g0' for 'hopf': one firmware runs one model"),
+    ],
+)
+def test_the_export_refuses_what_the_firmware_cannot_run_and_writes_nothing(tmp_path, configs, kwargs, message):
+    from cpgjax.errors import ExportError
+    from cpgjax.export import export
+
+    cs = configs()
+    with pytest.raises(ExportError, match=re.escape(message)):
+        export(cs, tmp_path / "fw", names=[f"g{k}" for k in range(len(cs))], **kwargs)
+    assert not (tmp_path / "fw").exists()

@@ -46,18 +46,23 @@ RAM_BUDGET_BYTES = 1024
 # Cycle-cost model for the budget check before anything is built, fitted to the
 # counts benchmarks/firmware.py measures in simavr (avr-gcc 5.4, -Os). The checker
 # reports the measured figure; this is only the gate.
-# Hopf (float): fitted the same way (benchmarks/firmware.py --hopf).
-HOPF_BASE, HOPF_PER_OSC, HOPF_PER_ZERO, HOPF_PER_EDGE = 900, 1500, 40, 1000
+# The other models (float), fitted the same way (benchmarks/models_firmware.py).
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
-    "hopf": dict(base=HOPF_BASE, per_osc=HOPF_PER_OSC, per_zero=HOPF_PER_ZERO, per_edge=HOPF_PER_EDGE),
+    "hopf": dict(base=900, per_osc=1500, per_zero=40, per_edge=1000),
+    "matsuoka": dict(base=900, per_osc=3000, per_zero=40, per_edge=500),
 }
 
-# The models the firmware runs: the phase model (float or fixed point) and Hopf
-# (float: no transcendental function per step, the couplings' cos and sin come from
-# the host). Kuramoto, Matsuoka, leaky and Rulkov are not exported yet.
-EXPORT_MODELS = ("phase", "hopf")
+# The models the firmware runs: the phase model (float or fixed point), Hopf and
+# Matsuoka (float; neither needs a transcendental function per step: Hopf's coupling
+# cos and sin come from the host). Kuramoto, leaky and Rulkov are not exported yet.
+EXPORT_MODELS = ("phase", "hopf", "matsuoka")
+# 4-byte words of state per oscillator in cpg_t before theta (cpg.h), scratch words
+# per oscillator in cpg.c, and the C update's template.
+_STATE_WORDS = {"phase": 5, "hopf": 2, "matsuoka": 4}
+_SCRATCH_WORDS = {"phase": 1, "hopf": 2, "matsuoka": 2}
+_TEMPLATE = {"phase": "cpg_float.c", "hopf": "cpg_hopf.c", "matsuoka": "cpg_matsuoka.c"}
 
 # Flash the tables may take: the BT board leaves 28,672 B for a sketch, and the
 # code, the Arduino core and Serial take about 8 KB of it (sketch_flash_bytes).
@@ -99,22 +104,22 @@ def params_hash(configs: Sequence[CPGConfig]) -> str:
 
 
 def estimate_cycles(mode: str, n: int, edges: int, model: str = "phase") -> int:
-    c = COST["hopf" if model == "hopf" else mode]
+    c = COST[mode if model == "phase" else model]
     return int(c["base"] + c["per_osc"] * n + c["per_edge"] * edges + c["per_zero"] * (n * n - edges))
 
 
 def estimate_ram(n: int, model: str = "phase") -> int:
     """sizeof(cpg_t), the static new-phase scratch and cpg_step's frame (64 B covers
     the measured 54-92 B of -fstack-usage)."""
-    if model == "hopf":  # x, y, theta and two scratch arrays
-        return (12 * n + 1) + 8 * n + 64
-    return (24 * n + 1) + 4 * n + 64
+    return 4 * (_STATE_WORDS[model] + 1) * n + 1 + 4 * _SCRATCH_WORDS[model] * n + 64
 
 
 def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int, model: str = "phase") -> int:
     """Bytes of the gait, init and (fixed point) edge and sine tables."""
     if model == "hopf":
         return n_gaits * (4 * (2 * n * n + 2 * n + 1) + 8 * n)
+    if model == "matsuoka":
+        return n_gaits * (4 * (n * n + 5 * n) + 16 * n)
     init = 20 * n
     if mode == "float":
         return n_gaits * (4 * (2 * n * n + 3 * n + 2) + init)
@@ -122,7 +127,8 @@ def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int, model: str
 
 
 def _edges(config: CPGConfig) -> int:
-    return int(np.count_nonzero(np.asarray(config.params.w)))
+    """Non-zero couplings (the phase model's and Hopf's w, Matsuoka's c)."""
+    return int(np.count_nonzero(np.asarray(config.params.c if config.model == "matsuoka" else config.params.w)))
 
 
 # --------------------------------------------------------------------------- validation
@@ -279,6 +285,36 @@ def _hopf_data(configs, names, sources) -> str:
     )
 
 
+def _matsuoka_types() -> str:
+    return """typedef struct {
+    float tau[CPG_N];         /* membrane time constant, s */
+    float tau_a[CPG_N];       /* adaptation time constant, s */
+    float beta[CPG_N];        /* adaptation gain */
+    float w_inh[CPG_N];       /* mutual inhibition of the two neurons */
+    float s[CPG_N];           /* tonic drive */
+    float c[CPG_N][CPG_N];    /* coupling of oscillator j's neuron k into i's */
+} cpg_gait_t;
+
+typedef struct {
+    float u1[CPG_N], u2[CPG_N], v1[CPG_N], v2[CPG_N];
+} cpg_init_t;"""
+
+
+def _matsuoka_data(configs, names, sources) -> str:
+    f = _c.float32
+    gaits, inits = [], []
+    for cfg, name, src in zip(configs, names, sources):
+        p, s = cfg.params, cfg.init
+        rows = ",\n".join(f"        {_c.array(getattr(p, k), f)}" for k in ("tau", "tau_a", "beta", "w_inh", "s"))
+        gaits.append(f"    /* {_c.comment(f'CPG_GAIT_{name.upper()}: {src}; matsuoka')} */\n    {{\n{rows},\n"
+                     f"        {_c.matrix(p.c, f, '            ')}\n    }}")
+        inits.append(f"    /* CPG_GAIT_{name.upper()} */\n    {{ " + ", ".join(_c.array(getattr(s, k), f) for k in s._fields) + " }")
+    return (
+        "static const cpg_gait_t cpg_gaits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(gaits) + "\n};\n\n"
+        "static const cpg_init_t cpg_inits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(inits) + "\n};"
+    )
+
+
 def _fixed_types(shift: int, n_edges: int, c_shifts) -> str:
     return f"""/* Formats: cpgjax/export/fixed.py. Phase: 2^32 per turn. Q26: rad * 2^26.
  * Constants c = m * 2^-(16 + s). */
@@ -412,6 +448,8 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
     T = cfg0.T
     if cfg0.model == "hopf":
         types, data = _hopf_types(), _hopf_data(configs, names, sources)
+    elif cfg0.model == "matsuoka":
+        types, data = _matsuoka_types(), _matsuoka_data(configs, names, sources)
     elif mode == "fixed":
         enc = fixed.encode(configs, names)
         types, data = _fixed_types(enc["shift"], len(enc["edges"]), enc["c_shifts"]), _fixed_data(configs, names, sources, enc)
@@ -427,7 +465,9 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         format_version=HEADER_FORMAT_VERSION,
         sha256=sha,
         fixed_point=1 if mode == "fixed" else 0,
+        model=cfg0.model,
         model_hopf=1 if cfg0.model == "hopf" else 0,
+        model_matsuoka=1 if cfg0.model == "matsuoka" else 0,
         n=n,
         n_gaits=len(configs),
         T_literal=_c.float32(T),
@@ -573,7 +613,7 @@ def _cpg_c(mode: str, model: str) -> str:
     """The C update of the model, with (float) the servo mapping both models share."""
     if mode == "fixed":
         return _template("cpg_fixed.c")
-    return _template("cpg_hopf.c" if model == "hopf" else "cpg_float.c") + _template("cpg_servo_us_float.c")
+    return _template(_TEMPLATE[model]) + _template("cpg_servo_us_float.c")
 
 
 def load_manifest(folder: str | os.PathLike) -> dict:

@@ -1,5 +1,6 @@
 /* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase (or,
- * with CPG_MODEL_HOPF, the Hopf oscillators of cpgjax.oscillators.hopf),
+ * with CPG_MODEL_HOPF, the Hopf oscillators of cpgjax.oscillators.hopf, with
+ * CPG_MODEL_MATSUOKA the half-centres of cpgjax.oscillators.matsuoka),
  * advanced by one explicit Euler step of CPG_T seconds from the old state (the
  * seed's listing with its new_* arrays), and switched between the exported gaits.
  * Portable C99; on AVR the gait tables stay in flash (see cpg_gaits.h).
@@ -20,6 +21,18 @@ extern "C" {
 typedef struct {
     float x[CPG_N];
     float y[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_MODEL_MATSUOKA
+/* Matsuoka half-centres (cpgjax.oscillators.matsuoka): membrane u and adaptation v of
+ * each oscillator's two neurons; theta = max(0, u1) - max(0, u2). */
+typedef struct {
+    float u1[CPG_N];
+    float u2[CPG_N];
+    float v1[CPG_N];
+    float v2[CPG_N];
     float theta[CPG_N];
     uint8_t gait;
 } cpg_t;
