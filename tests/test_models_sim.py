@@ -35,7 +35,7 @@ def _hexapod_config(model: str) -> pfile.CPGConfig:
         p, s = MODELS["kuramoto"].Params(omega=g.omega, w=g.w, phi=g.phi), MODELS["kuramoto"].State(phi=gaits.locked_phases("forward"))
     elif model == "matsuoka":
         p = matsuoka.Params(tau=o * 0.1, tau_a=o * 0.5, beta=o * 2.5, w_inh=o * 2.0, s=o * 0.3, c=zz)
-        s = matsuoka.State(u1=np.array([0.1, 0.0, 0.05]), u2=z, v1=z, v2=z)
+        s = matsuoka.State(u1=np.array([0.1, 0.02, 0.05]), u2=z, v1=z, v2=z)  # off the symmetric rest state
     elif model == "leaky":
         p = leaky.Params(tau=o * 0.05, tau_a=o * 0.5, b=o * 2.5, I=o, theta=z, k=o * 0.1, w=-2.0 * (1 - np.eye(3)), gate=np.ones((3, 3)))
         s = leaky.State(v=np.array([0.3, -0.3, 0.0]), a=z)
@@ -141,9 +141,13 @@ def test_a_job_takes_the_model_from_its_start_file(tmp_path):
     pfile.save(_hexapod_config("matsuoka"), tmp_path / "m.json")
     text = HOPF_JOB.replace('model = "hopf"\n', "").replace('start = "forward"', 'start = "m.json"')
     text = text.split("[[vary]]")[0] + '[[vary]]\nparam = "s"\ntied = true\nbounds = [0.1, 0.5]\n'
-    job = jobs.loads(text, "m.toml", str(tmp_path))
-    outcome = jobs.run_job(job, tmp_path / "run", iterations=1, plots=False)
-    assert outcome.best.model == "matsuoka" and 0.1 <= outcome.best.params.s[0] <= 0.5
+    start, space, objective = jobs.build(jobs.loads(text, "m.toml", str(tmp_path)))
+    assert start.model == "matsuoka" and space.labels == ["s[middle,left,right]"]
+    from cpgjax.optim.space import decode
+
+    p = decode(space, jnp.array([0.0]))  # the middle of the box
+    assert type(p) is matsuoka.Params and np.allclose(p.s, 0.3) and np.array_equal(p.c, start.params.c)
+    assert np.isfinite(objective.fn(jax.tree.map(jnp.asarray, start.params)))
 
 
 @pytest.mark.parametrize(
@@ -206,16 +210,22 @@ def test_a_hopf_run_records_phases_and_plots(hopf_walk, tmp_path):
 # --------------------------------------------------------------------------- firmware
 
 
-def test_hopf_exports_as_float_c_and_matches_the_rollout_on_host_and_in_simavr(tmp_path):
+@pytest.mark.parametrize("model", ["hopf", "matsuoka"])
+def test_a_model_exports_as_float_c_and_matches_the_rollout_on_host_and_in_simavr(tmp_path, model):
     """Two gaits (the state carries over the switch), host gcc and simavr against the
     float64 JAX rollout; cycles per update inside the board's budget."""
     from cpgjax.export import export
     from cpgjax.export.check import firmware_check
 
-    configs = [gaits.hexapod_gait("forward", model="hopf"), gaits.hexapod_gait("cw", model="hopf")]
-    export(configs, tmp_path / "hopf", names=["forward", "cw"], robot="hexapod3")
-    assert "#define CPG_MODEL_HOPF 1" in (tmp_path / "hopf" / "cpg_gaits.h").read_text()
-    r = firmware_check(tmp_path / "hopf", steps=300, switch_steps=150, sketch=False)
+    if model == "hopf":
+        configs = [gaits.hexapod_gait("forward", model="hopf"), gaits.hexapod_gait("cw", model="hopf")]
+    else:
+        one = _hexapod_config("matsuoka")
+        configs = [one, one.replace(params=one.params._replace(c=np.array([[0, -0.3, 0.3], [-0.3, 0, 0], [0.3, 0, 0]])))]
+    export(configs, tmp_path / "fw", names=["forward", "cw"], robot="hexapod3")
+    assert f"#define CPG_MODEL_{model.upper()} 1" in (tmp_path / "fw" / "cpg_gaits.h").read_text()
+    r = firmware_check(tmp_path / "fw", steps=300, switch_steps=150, sketch=False, traces=True)
+    assert np.ptp(r["traces"]["reference"][0][:, 1]) > 0.1  # a signal that moves, not a resting state
     assert r["host_max_err_rad"] < 1e-5 and r["avr_max_err_rad"] < 1e-5, r
     assert 1_000 < r["avr_cycles_per_step"] <= r["budget_cycles"] and r["fits_budget"]
     assert r["ram_bytes"] + r["stack_bytes_cpg_step"] < 512
@@ -224,7 +234,7 @@ def test_hopf_exports_as_float_c_and_matches_the_rollout_on_host_and_in_simavr(t
 @pytest.mark.parametrize(
     "configs, kwargs, message",
     [
-        (lambda: [_hexapod_config("leaky")], {}, "gait 'g0' is for model 'leaky': the firmware runs models phase, hopf only"),
+        (lambda: [_hexapod_config("leaky")], {}, "gait 'g0' is for model 'leaky': the firmware runs models phase, hopf, matsuoka only"),
         (lambda: [_hexapod_config("hopf")], {"fixed_point": True}, "--fixed-point exports the phase model only; model 'hopf' exports as float"),
         (lambda: [_hexapod_config("hopf"), _hexapod_config("phase")], {}, "gait 'g1' is for model 'phase', gait 'g0' for 'hopf': one firmware runs one model"),
     ],
