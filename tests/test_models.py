@@ -493,11 +493,11 @@ def test_cli_simulates_a_model_file_and_refuses_what_it_cannot_hold(tmp_path, ca
     assert "model 'leaky' differs from 'hopf'" in capsys.readouterr().err
 
 
-def test_the_robot_takes_any_model_and_checks_its_joints(tmp_path):
+def test_the_robot_takes_any_model_and_checks_its_joints():
     """Any model may drive the hexapod (tests/test_models_sim.py runs them); its joints
     are checked as a phase file's are."""
-    from cpgjax import robots
     from cpgjax import params as pfile
+    from cpgjax import robots
 
     p, s = _small("hopf")
     config = pfile.validate(pfile.CPGConfig(("middle", "left"), p, s, 0.01, model="hopf"))

@@ -67,7 +67,10 @@ def test_hopf_shift_rotates_onto_the_start_phase_keeping_radii_and_lags():
     moved = network.shift(state, 1.0)
     ph, ph0 = np.asarray(network.phase(moved)), np.asarray(network.phase(state))
     assert abs(ph[0] - 1.0) < 1e-6
-    lag = lambda p: np.mod(p - p[0] + np.pi, 2 * np.pi) - np.pi  # noqa: E731
+
+    def lag(p):
+        return np.mod(p - p[0] + np.pi, 2 * np.pi) - np.pi
+
     assert np.allclose(lag(ph), lag(ph0), atol=1e-6)
     assert np.allclose(np.hypot(moved.x, moved.y), np.hypot(state.x, state.y), rtol=1e-6)
     # A model without a phase has none to shift: NaN phases, the state unchanged.

@@ -16,7 +16,7 @@ EXAMPLE = "cpgjax grad --robot hexapod3 --params forward.json --seconds 1 --json
 
 
 def add_parser(sub):
-    p = sub.add_parser("grad", help="gradient of the evaluate objective w.r.t. omega, w, phi, R, X")
+    p = sub.add_parser("grad", help="gradient of the evaluate objective w.r.t. omega, w, phi, R, X (another model: its params)")
     add_source(p)
     add_robot_args(p, "physics duration, s (after the warm-up)")
     return p
@@ -28,8 +28,9 @@ def run(args) -> int:
     robot, config = load_robot_source(args)
     value, g = sim.grad(robot, config, args.seconds, seed=args.seed, objective=args.objective,
                         n_starts=args.starts, warmup=args.warmup)
-    grads = {k: np.asarray(getattr(g, k), float).tolist() for k in FIELDS}
-    finite = all(np.all(np.isfinite(getattr(g, k))) for k in FIELDS)
+    fields = FIELDS if config.model == "phase" else g._fields  # another model: all its params
+    grads = {k: np.asarray(getattr(g, k), float).tolist() for k in fields}
+    finite = all(np.all(np.isfinite(getattr(g, k))) for k in fields)
     out = {"robot": robot.name, "objective_name": args.objective, "objective": value, "grad": grads, "finite": bool(finite)}
     args.stdout.write(json.dumps(out) + "\n")
     return 0

@@ -50,8 +50,8 @@ RAM_BUDGET_BYTES = 1024
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
-    "hopf": dict(base=900, per_osc=1500, per_zero=40, per_edge=1000),
-    "matsuoka": dict(base=900, per_osc=3000, per_zero=40, per_edge=500),
+    "hopf": {"base": 900, "per_osc": 1500, "per_zero": 40, "per_edge": 1000},
+    "matsuoka": {"base": 900, "per_osc": 3000, "per_zero": 40, "per_edge": 500},
 }
 
 # The models the firmware runs: the phase model (float or fixed point), Hopf and

@@ -37,4 +37,4 @@ def is_map(module) -> bool:
     return not hasattr(module, "derivative")
 
 
-__all__ = ["MODELS", "has_phase", "hopf", "is_map", "model_of", "kuramoto", "leaky", "matsuoka", "phase", "rulkov"]
+__all__ = ["MODELS", "has_phase", "hopf", "is_map", "kuramoto", "leaky", "matsuoka", "model_of", "phase", "rulkov"]
