@@ -46,12 +46,14 @@ RAM_BUDGET_BYTES = 1024
 # Cycle-cost model for the budget check before anything is built, fitted to the
 # counts benchmarks/firmware.py measures in simavr (avr-gcc 5.4, -Os). The checker
 # reports the measured figure; this is only the gate.
-# The other models (float), fitted the same way (benchmarks/models_firmware.py).
+# The other models (float): fitted to benchmarks/models_firmware.py's three sizes each
+# (hopf 2,915/osc + 1,371/coupling - 763, matsuoka 6,070/osc + 533/coupling - 799, with
+# 40 per zero coupling) and rounded up, so the gate errs on the side of refusing.
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
-    "hopf": {"base": 900, "per_osc": 1500, "per_zero": 40, "per_edge": 1000},
-    "matsuoka": {"base": 900, "per_osc": 3000, "per_zero": 40, "per_edge": 500},
+    "hopf": {"base": 0, "per_osc": 3000, "per_zero": 40, "per_edge": 1400},
+    "matsuoka": {"base": 0, "per_osc": 6100, "per_zero": 40, "per_edge": 550},
 }
 
 # The models the firmware runs: the phase model (float or fixed point), Hopf and
