@@ -1,5 +1,5 @@
 """Measure the exported firmware of the models other than the phase model (float C:
-cpgjax/export/templates/cpg_hopf.c, cpg_matsuoka.c): error against the JAX rollout,
+cpgjax/export/templates/cpg_hopf.c, cpg_matsuoka.c, cpg_kuramoto.c, cpg_leaky.c): error against the JAX rollout,
 simavr cycles per 10 ms update, flash and RAM, at the hexapod's size and two larger
 networks each; fits the exporter's cycle model (COST in cpgjax/export/exporter.py)
 per model. Appends to benchmarks/results.json.
@@ -23,8 +23,9 @@ from firmware import KEYS, _avr_gcc_version  # noqa: E402
 from cpgjax import gaits  # noqa: E402
 from cpgjax import params as pfile  # noqa: E402
 from cpgjax.export import export  # noqa: E402
+from cpgjax.export.exporter import _edges  # noqa: E402
 from cpgjax.export.check import firmware_check  # noqa: E402
-from cpgjax.oscillators import hopf, matsuoka  # noqa: E402
+from cpgjax.oscillators import hopf, kuramoto, leaky, matsuoka  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,6 +56,37 @@ def matsuoka_ring(n: int, across: bool = False) -> pfile.CPGConfig:
     return pfile.validate(pfile.CPGConfig(tuple(f"u{i}" for i in range(n)), p, s, 0.01, name=f"ring{n}", model="matsuoka"))
 
 
+def kuramoto_hexapod() -> pfile.CPGConfig:
+    g = gaits.hexapod_params("forward")
+    p = kuramoto.Params(omega=g.omega, w=g.w, phi=g.phi)
+    return pfile.validate(pfile.CPGConfig(gaits.HEXAPOD_JOINTS, p, kuramoto.State(phi=gaits.locked_phases("forward")), 0.01,
+                                          name="forward", model="kuramoto"))
+
+
+def kuramoto_chain(n: int, both_ways: bool) -> pfile.CPGConfig:
+    w, phi = np.zeros((n, n)), np.zeros((n, n))
+    for i in range(n - 1):
+        w[i + 1, i], phi[i + 1, i] = 2.0, -2 * np.pi / n
+        if both_ways:
+            w[i, i + 1], phi[i, i + 1] = 2.0, 2 * np.pi / n
+    p = kuramoto.Params(omega=np.full(n, 2 * np.pi), w=w, phi=phi)
+    return pfile.validate(pfile.CPGConfig(tuple(f"u{i}" for i in range(n)), p, kuramoto.State(phi=np.zeros(n)), 0.01,
+                                          name=f"chain{n}", model="kuramoto"))
+
+
+def leaky_ring(n: int, across: bool = False) -> pfile.CPGConfig:
+    """n leaky neurons with adaptation, each inhibiting both ring neighbours (and the one opposite)."""
+    w = np.zeros((n, n))
+    for i in range(n):
+        w[i, (i + 1) % n] = w[i, (i - 1) % n] = -2.0
+        if across:
+            w[i, (i + n // 2) % n] = -1.0
+    o = np.ones(n)
+    p = leaky.Params(tau=o * 0.05, tau_a=o * 0.5, b=o * 2.5, I=o, theta=np.zeros(n), k=o * 0.1, w=w, gate=np.ones((n, n)))
+    s = leaky.State(v=np.linspace(-0.3, 0.3, n), a=np.zeros(n))
+    return pfile.validate(pfile.CPGConfig(tuple(f"u{i}" for i in range(n)), p, s, 0.01, name=f"ring{n}", model="leaky"))
+
+
 def main() -> None:
     tuned = pfile.load(ROOT / "optimize" / "hexapod-forward-hopf.json")
     m3 = matsuoka_ring(3)
@@ -65,6 +97,12 @@ def main() -> None:
         ("matsuoka hexapod N=3, ring of inhibition", [m3.replace(joints=gaits.HEXAPOD_JOINTS)], "hexapod3"),
         ("matsuoka ring N=8", [matsuoka_ring(8)], None),
         ("matsuoka ring N=12, and across", [matsuoka_ring(12, across=True)], None),
+        ("kuramoto hexapod N=3, seed forward couplings", [kuramoto_hexapod()], "hexapod3"),
+        ("kuramoto chain N=8, one-way", [kuramoto_chain(8, False)], None),
+        ("kuramoto chain N=12, both ways", [kuramoto_chain(12, True)], None),
+        ("leaky hexapod N=3, mutual inhibition", [leaky_ring(3).replace(joints=gaits.HEXAPOD_JOINTS)], "hexapod3"),
+        ("leaky ring N=8", [leaky_ring(8)], None),
+        ("leaky ring N=12, and across", [leaky_ring(12, across=True)], None),
     ]
     records, rows = [], {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -73,7 +111,7 @@ def main() -> None:
             export(configs, out, robot=robot)
             r = firmware_check(out, sketch=robot is not None)
             model = configs[0].model
-            edges = max(int(np.count_nonzero(c.params.c if model == "matsuoka" else c.params.w)) for c in configs)
+            edges = max(_edges(c) for c in configs)
             rec = {"benchmark": "models_firmware", "case": label, "model": model, "mode": r["mode"], "n": r["n"], "edges": edges,
                    "gaits": r["gaits"], "steps": r["steps"], "robot": robot, "toolchain": _avr_gcc_version(), "flags": "-Os",
                    "budget_cycles": r["budget_cycles"], "fits_budget": r["fits_budget"]}

@@ -113,8 +113,9 @@ def reference(manifest: dict, runs: list[dict]) -> list[np.ndarray]:
 
 
 # Where theta sits in cpg_t (cpg.h), in 4-byte words per oscillator: after phi, r, dr,
-# x, dx (phase model, float or fixed point), x, y (Hopf) or u1, u2, v1, v2 (Matsuoka).
-THETA_WORD = {"phase": 5, "hopf": 2, "matsuoka": 4}
+# x, dx (phase model, float or fixed point), x, y (Hopf), u1, u2, v1, v2 (Matsuoka), phi
+# (Kuramoto) or v, a (leaky).
+THETA_WORD = {"phase": 5, "hopf": 2, "matsuoka": 4, "kuramoto": 1, "leaky": 2}
 
 
 def _decode(lines: list[str], n: int, fixed: bool, model: str = "phase") -> tuple[np.ndarray, np.ndarray]:

@@ -54,17 +54,20 @@ COST = {
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
     "hopf": {"base": 0, "per_osc": 3000, "per_zero": 40, "per_edge": 1400},
     "matsuoka": {"base": 0, "per_osc": 6100, "per_zero": 40, "per_edge": 550},
+    "kuramoto": {"base": 900, "per_osc": 3000, "per_zero": 30, "per_edge": 2300},
+    "leaky": {"base": 900, "per_osc": 5000, "per_zero": 40, "per_edge": 400},
 }
 
-# The models the firmware runs: the phase model (float or fixed point), Hopf and
-# Matsuoka (float; neither needs a transcendental function per step: Hopf's coupling
-# cos and sin come from the host). Kuramoto, leaky and Rulkov are not exported yet.
-EXPORT_MODELS = ("phase", "hopf", "matsuoka")
+# The models the firmware runs: the phase model (float or fixed point) and, in float,
+# Hopf and Matsuoka (no transcendental function per step: Hopf's coupling cos and sin
+# come from the host), Kuramoto (a sinf per coupling and per output) and leaky
+# integrators (an expf per neuron). Rulkov's map is not exported yet.
+EXPORT_MODELS = ("phase", "hopf", "matsuoka", "kuramoto", "leaky")
 # 4-byte words of state per oscillator in cpg_t before theta (cpg.h), scratch words
 # per oscillator in cpg.c, and the C update's template.
-_STATE_WORDS = {"phase": 5, "hopf": 2, "matsuoka": 4}
-_SCRATCH_WORDS = {"phase": 1, "hopf": 2, "matsuoka": 2}
-_TEMPLATE = {"phase": "cpg_float.c", "hopf": "cpg_hopf.c", "matsuoka": "cpg_matsuoka.c"}
+_STATE_WORDS = {"phase": 5, "hopf": 2, "matsuoka": 4, "kuramoto": 1, "leaky": 2}
+_SCRATCH_WORDS = {"phase": 1, "hopf": 2, "matsuoka": 2, "kuramoto": 1, "leaky": 1}
+_TEMPLATE = {m: f"cpg_{m}.c" for m in EXPORT_MODELS} | {"phase": "cpg_float.c"}
 
 # Flash the tables may take: the BT board leaves 28,672 B for a sketch, and the
 # code, the Arduino core and Serial take about 8 KB of it (sketch_flash_bytes).
@@ -122,15 +125,29 @@ def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int, model: str
         return n_gaits * (4 * (2 * n * n + 2 * n + 1) + 8 * n)
     if model == "matsuoka":
         return n_gaits * (4 * (n * n + 5 * n) + 16 * n)
+    if model == "kuramoto":
+        return n_gaits * (4 * (2 * n * n + n) + 4 * n)
+    if model == "leaky":
+        return n_gaits * (4 * (n * n + 6 * n) + 8 * n)
     init = 20 * n
     if mode == "float":
         return n_gaits * (4 * (2 * n * n + 3 * n + 2) + init)
     return n_gaits * (12 * n + 2 * (n + 1) + 8 + init) + 7 * edges + 514
 
 
+def _coupling(config: CPGConfig) -> np.ndarray:
+    """The coupling matrix the C update loops over (zeros skipped)."""
+    p = config.params
+    if config.model == "matsuoka":
+        return np.asarray(p.c, float)
+    if config.model == "leaky":
+        return np.asarray(p.gate, float) * np.asarray(p.w, float)
+    return np.asarray(p.w, float)
+
+
 def _edges(config: CPGConfig) -> int:
-    """Non-zero couplings (the phase model's and Hopf's w, Matsuoka's c)."""
-    return int(np.count_nonzero(np.asarray(config.params.c if config.model == "matsuoka" else config.params.w)))
+    """Non-zero couplings."""
+    return int(np.count_nonzero(_coupling(config)))
 
 
 # --------------------------------------------------------------------------- validation
@@ -317,6 +334,59 @@ def _matsuoka_data(configs, names, sources) -> str:
     )
 
 
+def _kuramoto_types() -> str:
+    return """typedef struct {
+    float omega[CPG_N];       /* natural frequency, rad/s */
+    float w[CPG_N][CPG_N];    /* coupling K_ij, 1/s */
+    float phi[CPG_N][CPG_N];  /* phase bias, rad */
+} cpg_gait_t;
+
+typedef struct {
+    float phi[CPG_N];
+} cpg_init_t;"""
+
+
+def _leaky_types() -> str:
+    return """typedef struct {
+    float tau[CPG_N];         /* membrane time constant, s */
+    float tau_a[CPG_N];       /* adaptation time constant, s */
+    float b[CPG_N];           /* adaptation gain */
+    float I[CPG_N];           /* input current */
+    float theta[CPG_N];       /* synaptic threshold */
+    float k[CPG_N];           /* sigmoid slope */
+    float gw[CPG_N][CPG_N];   /* gate_ij * w_ij: the synapse from j to i as gated */
+} cpg_gait_t;
+
+typedef struct {
+    float v[CPG_N], a[CPG_N];
+} cpg_init_t;"""
+
+
+def _model_data(configs, names, sources) -> str:
+    """Gait and init tables of a float model: each gait's vectors, scalars and matrices in
+    the order of its cpg_gait_t (``_MODEL_TABLE``), each init's State fields."""
+    f = _c.float32
+    model = configs[0].model
+    gaits, inits = [], []
+    for cfg, name, src in zip(configs, names, sources):
+        p, s = cfg.params, cfg.init
+        items = []
+        for field in _MODEL_TABLE[model]:
+            v = _coupling(cfg) if field == "gw" else np.asarray(getattr(p, field), float)
+            items.append(_c.matrix(v, f, "            ") if v.ndim == 2 else _c.array(v, f) if v.ndim else f(v))
+        body = ",\n".join(f"        {x}" for x in items)
+        gaits.append(f"    /* {_c.comment(f'CPG_GAIT_{name.upper()}: {src}; {model}')} */\n    {{\n{body}\n    }}")
+        inits.append(f"    /* CPG_GAIT_{name.upper()} */\n    {{ " + ", ".join(_c.array(getattr(s, k), f) for k in s._fields) + " }")
+    return (
+        "static const cpg_gait_t cpg_gaits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(gaits) + "\n};\n\n"
+        "static const cpg_init_t cpg_inits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(inits) + "\n};"
+    )
+
+
+_MODEL_TABLE = {"kuramoto": ("omega", "w", "phi"), "leaky": ("tau", "tau_a", "b", "I", "theta", "k", "gw")}
+_MODEL_TYPES = {"kuramoto": _kuramoto_types, "leaky": _leaky_types}
+
+
 def _fixed_types(shift: int, n_edges: int, c_shifts) -> str:
     return f"""/* Formats: cpgjax/export/fixed.py. Phase: 2^32 per turn. Q26: rad * 2^26.
  * Constants c = m * 2^-(16 + s). */
@@ -452,6 +522,8 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         types, data = _hopf_types(), _hopf_data(configs, names, sources)
     elif cfg0.model == "matsuoka":
         types, data = _matsuoka_types(), _matsuoka_data(configs, names, sources)
+    elif cfg0.model in _MODEL_TABLE:
+        types, data = _MODEL_TYPES[cfg0.model](), _model_data(configs, names, sources)
     elif mode == "fixed":
         enc = fixed.encode(configs, names)
         types, data = _fixed_types(enc["shift"], len(enc["edges"]), enc["c_shifts"]), _fixed_data(configs, names, sources, enc)
@@ -470,6 +542,8 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         model=cfg0.model,
         model_hopf=1 if cfg0.model == "hopf" else 0,
         model_matsuoka=1 if cfg0.model == "matsuoka" else 0,
+        model_kuramoto=1 if cfg0.model == "kuramoto" else 0,
+        model_leaky=1 if cfg0.model == "leaky" else 0,
         n=n,
         n_gaits=len(configs),
         T_literal=_c.float32(T),

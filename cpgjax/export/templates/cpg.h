@@ -1,6 +1,6 @@
 /* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase (or,
- * with CPG_MODEL_HOPF, the Hopf oscillators of cpgjax.oscillators.hopf, with
- * CPG_MODEL_MATSUOKA the half-centres of cpgjax.oscillators.matsuoka),
+ * with CPG_MODEL_HOPF, _MATSUOKA, _KURAMOTO or _LEAKY, that model of
+ * cpgjax.oscillators, in float),
  * advanced by one explicit Euler step of CPG_T seconds from the old state (the
  * seed's listing with its new_* arrays), and switched between the exported gaits.
  * Portable C99; on AVR the gait tables stay in flash (see cpg_gaits.h).
@@ -33,6 +33,23 @@ typedef struct {
     float u2[CPG_N];
     float v1[CPG_N];
     float v2[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_MODEL_KURAMOTO
+/* Kuramoto oscillators (cpgjax.oscillators.kuramoto): phases in [-pi, pi); theta = sin(phi). */
+typedef struct {
+    float phi[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_MODEL_LEAKY
+/* Leaky integrators (cpgjax.oscillators.leaky): membrane v and adaptation a; theta = v. */
+typedef struct {
+    float v[CPG_N];
+    float a[CPG_N];
     float theta[CPG_N];
     uint8_t gait;
 } cpg_t;
