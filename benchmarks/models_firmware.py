@@ -22,6 +22,7 @@ from firmware import KEYS, _avr_gcc_version  # noqa: E402
 
 from cpgjax import gaits  # noqa: E402
 from cpgjax import params as pfile  # noqa: E402
+from cpgjax.errors import ExportError  # noqa: E402
 from cpgjax.export import export  # noqa: E402
 from cpgjax.export.exporter import _edges  # noqa: E402
 from cpgjax.export.check import firmware_check  # noqa: E402
@@ -96,7 +97,7 @@ def main() -> None:
         ("hopf chain N=12, both ways", [chain(12, True)], None),
         ("matsuoka hexapod N=3, ring of inhibition", [m3.replace(joints=gaits.HEXAPOD_JOINTS)], "hexapod3"),
         ("matsuoka ring N=8", [matsuoka_ring(8)], None),
-        ("matsuoka ring N=12, and across", [matsuoka_ring(12, across=True)], None),
+        ("matsuoka ring N=8, and across", [matsuoka_ring(8, across=True)], None),  # N=12 (36) measured 95,563: over
         ("kuramoto hexapod N=3, seed forward couplings", [kuramoto_hexapod()], "hexapod3"),
         ("kuramoto chain N=8, one-way", [kuramoto_chain(8, False)], None),
         ("kuramoto chain N=12, both ways", [kuramoto_chain(12, True)], None),
@@ -108,7 +109,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for k, (label, configs, robot) in enumerate(cases):
             out = Path(tmp) / f"h{k}"
-            export(configs, out, robot=robot)
+            try:
+                export(configs, out, robot=robot)
+            except ExportError as err:  # the gate's estimate is over the budget: recorded, not fitted
+                print(label, "refused:", err)
+                records.append({"benchmark": "models_firmware", "case": label, "model": configs[0].model, "refused": str(err)})
+                continue
             r = firmware_check(out, sketch=robot is not None)
             model = configs[0].model
             edges = max(_edges(c) for c in configs)
@@ -120,6 +126,8 @@ def main() -> None:
             records.append(rec)
             rows.setdefault(model, []).append((r["n"], edges, r["n"] ** 2 - edges, r["avr_cycles_per_step"]))
     for model, rs in rows.items():
+        if len(rs) < 3:
+            continue
         a = np.array([[1.0, n, e] for n, e, _, _ in rs])
         # Three sizes, four unknowns: the per-zero cost (flash reads and a compare) is
         # fixed at 40 and the rest fitted, then rounded up as the gate's margin.

@@ -48,6 +48,14 @@ class Run:
     drive: np.ndarray | None = None
 
 
+def require_phase(model: str) -> None:
+    """A run file holds phases: InputError, in one line, for a model without them."""
+    from cpgjax.oscillators import MODELS
+
+    if getattr(MODELS.get(model), "phase", None) is None:
+        raise InputError(f"model '{model}' has no phase variable, which a run file holds; write a CSV instead")
+
+
 def from_trajectory(joints: Sequence[str], traj, name: str = "", model: str = "phase") -> Run:
     """A CPG-only run from a :class:`cpgjax.network.Trajectory` of ``model``.
 
@@ -56,9 +64,8 @@ def from_trajectory(joints: Sequence[str], traj, name: str = "", model: str = "p
     """
     from cpgjax.oscillators import MODELS
 
-    phase = getattr(MODELS.get(model), "phase", None)
-    if phase is None:
-        raise InputError(f"model '{model}' has no phase variable, which a run file holds; write a CSV instead")
+    require_phase(model)
+    phase = MODELS[model].phase
     drive = None if getattr(traj, "drive", None) is None else np.asarray(traj.drive)
     return Run(tuple(joints), np.asarray(traj.t), np.asarray(traj.theta), np.asarray(phase(traj.state)), name=name, drive=drive)
 

@@ -747,6 +747,7 @@ def to_run(plant: Plant, config: CPGConfig, outputs: SimOut, start: int = 0, dri
     drive command at each sample's time (``drive``, else the config's default)."""
     from cpgjax import runs
 
+    runs.require_phase(config.model)
     pick = jax.tree.map(lambda a: np.asarray(a[start]), outputs)
     n = len(pick.theta)
     t = np.arange(1, n + 1) * plant.T

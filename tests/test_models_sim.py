@@ -251,3 +251,16 @@ def test_the_export_refuses_what_the_firmware_cannot_run_and_writes_nothing(tmp_
     with pytest.raises(ExportError, match=re.escape(message)):
         export(cs, tmp_path / "fw", names=[f"g{k}" for k in range(len(cs))], **kwargs)
     assert not (tmp_path / "fw").exists()
+
+
+def test_cli_refuses_what_a_model_without_a_phase_cannot_do_in_one_line(tmp_path, capsys):
+    from cpgjax.cli import main
+
+    pfile.save(_hexapod_config("matsuoka"), tmp_path / "m.json")
+    capsys.readouterr()
+    assert main(["evaluate", "--params", str(tmp_path / "m.json"), "--seconds", "1", "--starts", "4"]) == 2
+    err = capsys.readouterr().err
+    assert "model 'matsuoka' has no phase variable to spread 4 starts over the cycle" in err and len(err.strip().splitlines()) == 1
+    assert main(["evaluate", "--params", str(tmp_path / "m.json"), "--seconds", "1", "--starts", "1", "--save", str(tmp_path / "r.npz")]) == 2
+    assert "model 'matsuoka' has no phase variable, which a run file holds" in capsys.readouterr().err
+    assert not (tmp_path / "r.npz").exists()

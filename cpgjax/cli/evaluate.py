@@ -72,6 +72,10 @@ def run(args) -> int:
     check_output_path(args.video, render.SUFFIXES, "--video")
     drive = parse_drive(args)
     robot, config = load_robot_source(args)
+    if args.save:
+        from cpgjax import runs
+
+        runs.require_phase(config.model)  # before the compile, not after
     want = bool(args.save or args.video)
     result = sim.evaluate(
         robot, config, args.seconds, seed=args.seed, objective=args.objective, n_starts=args.starts,
