@@ -4,7 +4,7 @@ simavr cycles per 10 ms update, flash and RAM, at the hexapod's size and two lar
 networks each; fits the exporter's cycle model (COST in cpgjax/export/exporter.py)
 per model. Appends to benchmarks/results.json.
 
-    python benchmarks/models_firmware.py
+    python benchmarks/models_firmware.py [--only MODEL]
 """
 
 from __future__ import annotations
@@ -64,6 +64,14 @@ def kuramoto_hexapod() -> pfile.CPGConfig:
                                           name="forward", model="kuramoto"))
 
 
+def kuramoto_all(n: int) -> pfile.CPGConfig:
+    w = 0.5 * (1 - np.eye(n))
+    phi = np.subtract.outer(np.arange(n), np.arange(n)) * (-2 * np.pi / n)
+    p = kuramoto.Params(omega=np.full(n, 2 * np.pi), w=w, phi=phi * (1 - np.eye(n)))
+    return pfile.validate(pfile.CPGConfig(tuple(f"u{i}" for i in range(n)), p, kuramoto.State(phi=np.zeros(n)), 0.01,
+                                          name=f"all{n}", model="kuramoto"))
+
+
 def kuramoto_chain(n: int, both_ways: bool) -> pfile.CPGConfig:
     w, phi = np.zeros((n, n)), np.zeros((n, n))
     for i in range(n - 1):
@@ -88,7 +96,7 @@ def leaky_ring(n: int, across: bool = False) -> pfile.CPGConfig:
     return pfile.validate(pfile.CPGConfig(tuple(f"u{i}" for i in range(n)), p, s, 0.01, name=f"ring{n}", model="leaky"))
 
 
-def main() -> None:
+def main(only: str | None = None) -> None:
     tuned = pfile.load(ROOT / "optimize" / "hexapod-forward-hopf.json")
     m3 = matsuoka_ring(3)
     cases = [
@@ -100,7 +108,7 @@ def main() -> None:
         ("matsuoka ring N=8, and across", [matsuoka_ring(8, across=True)], None),  # N=12 (36) measured 95,563: over
         ("kuramoto hexapod N=3, seed forward couplings", [kuramoto_hexapod()], "hexapod3"),
         ("kuramoto chain N=8, one-way", [kuramoto_chain(8, False)], None),
-        ("kuramoto chain N=12, both ways", [kuramoto_chain(12, True)], None),
+        ("kuramoto N=5, all to all", [kuramoto_all(5)], None),
         ("leaky hexapod N=3, mutual inhibition", [leaky_ring(3).replace(joints=gaits.HEXAPOD_JOINTS)], "hexapod3"),
         ("leaky ring N=8", [leaky_ring(8)], None),
         ("leaky ring N=12, and across", [leaky_ring(12, across=True)], None),
@@ -108,6 +116,8 @@ def main() -> None:
     records, rows = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for k, (label, configs, robot) in enumerate(cases):
+            if only is not None and configs[0].model != only:
+                continue
             out = Path(tmp) / f"h{k}"
             try:
                 export(configs, out, robot=robot)
@@ -140,4 +150,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None)

@@ -47,15 +47,17 @@ RAM_BUDGET_BYTES = 1024
 # counts benchmarks/firmware.py measures in simavr (avr-gcc 5.4, -Os). The checker
 # reports the measured figure; this is only the gate.
 # The other models (float): fitted to benchmarks/models_firmware.py's three sizes each
-# (hopf 2,915/osc + 1,371/coupling - 763, matsuoka 6,070/osc + 533/coupling - 799, with
-# 40 per zero coupling) and rounded up, so the gate errs on the side of refusing.
+# (hopf 2,915/osc + 1,371/coupling - 763, matsuoka 6,145/osc + 496/coupling - 799,
+# leaky 6,990/osc + 107/coupling - 117, kuramoto 2,520/osc + 2,401/coupling - 360, with
+# 40 per zero coupling) and rounded up, so
+# the gate errs on the side of refusing.
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
     "hopf": {"base": 0, "per_osc": 3000, "per_zero": 40, "per_edge": 1400},
-    "matsuoka": {"base": 0, "per_osc": 6100, "per_zero": 40, "per_edge": 550},
-    "kuramoto": {"base": 900, "per_osc": 3000, "per_zero": 30, "per_edge": 2300},
-    "leaky": {"base": 900, "per_osc": 5000, "per_zero": 40, "per_edge": 400},
+    "matsuoka": {"base": 0, "per_osc": 6200, "per_zero": 40, "per_edge": 550},
+    "kuramoto": {"base": 0, "per_osc": 2600, "per_zero": 40, "per_edge": 2450},
+    "leaky": {"base": 0, "per_osc": 7000, "per_zero": 40, "per_edge": 150},
 }
 
 # The models the firmware runs: the phase model (float or fixed point) and, in float,
