@@ -45,7 +45,10 @@ def step(params: CPGParams, state: CPGState, dt, method: str = "euler", model: s
     A map model (Rulkov) advances one iteration of its own rule; ``dt`` then only
     labels time, and ``method`` must be the default.
     """
-    m = _model(model_of(params) if model is None else model)
+    model = model_of(params) if model is None else model
+    m = _model(model)
+    if not isinstance(state, m.State):
+        raise InputError(f"the state is of model '{model_of(state)}', the params of model '{model}'")
     if is_map(m):
         if method != "euler":
             raise InputError(f"model '{model}' is a discrete map: it has its own step rule, not integration method '{method}'")

@@ -78,6 +78,12 @@ def test_hopf_shift_rotates_onto_the_start_phase_keeping_radii_and_lags():
     assert np.all(np.isnan(network.phase(m))) and network.shift(m, 1.0) is m
 
 
+def test_params_and_state_of_two_models_are_refused_by_name():
+    h, p = gaits.hexapod_gait("forward", model="hopf"), gaits.hexapod_gait("forward")
+    with pytest.raises(InputError, match="the state is of model 'phase', the params of model 'hopf'"):
+        network.step(h.params, p.init, 0.01)
+
+
 def test_several_starts_need_a_phase_variable():
     config = _hexapod_config("matsuoka")
     with pytest.raises(InputError, match=re.escape("model 'matsuoka' has no phase variable to spread 4 starts over the cycle: use one start")):
