@@ -170,6 +170,7 @@ def test_a_job_takes_the_model_from_its_start_file(tmp_path):
         (lambda t: t.replace('model = "hopf"\n', "").replace('start = "forward"', 'start = "h.json"').replace('param = "mu"', 'param = "R"'),
          "key 'vary[1].param' = 'R' is not a parameter of model 'hopf' (the start's"),
         (lambda t: t.replace('objective = "track"', 'objective = "quadratic"'), "'quadratic' measures distance to a phase-model gait's parameters"),
+        (lambda t: t.replace("[budget]", "[hidden]\ncount = 1\nomega = 6.0\nR = 0.2\nphase = 0.0\nw = 0.5\n\n[budget]"), "key 'hidden' adds phase-model oscillators; the start is model 'hopf'"),
     ],
 )
 def test_model_mistakes_in_jobs_name_the_key(tmp_path, edit, message):

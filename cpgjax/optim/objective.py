@@ -88,17 +88,21 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
     gait, omega = _cpg_options(options, source)
     target = gaits.hexapod_gait(gait, omega=omega, T=start.T)
     n_steps = max(int(round(horizon / start.T)), 1)
+    n = target.n  # oscillators after the target's are hidden: they couple, and are not scored
+    if start.n < n:
+        raise JobError(f"{source}: key 'start': robot 'cpg' scores the first {n} oscillators against the '{gait}' gait; "
+                       f"the start has {start.n}")
     if objective == "track":
         init = jax.tree.map(jnp.asarray, start.init)
         # The target plays the phase model's gait; another model's start tracks it from the gait's own state.
-        ref = network.rollout(target.params, init if start.model == "phase" else jax.tree.map(jnp.asarray, target.init),
-                              start.T, n_steps).theta
+        ref_init = jax.tree.map(lambda a: a[:n], init) if start.model == "phase" else jax.tree.map(jnp.asarray, target.init)
+        ref = network.rollout(target.params, ref_init, start.T, n_steps).theta
 
         def fn(p: CPGParams):
             if start.model == "phase":
                 p = drive_mod.at(p, start.default_drive)  # a start with drive maps runs at its default drive
             dtype = jnp.result_type(*jax.tree.leaves(p))
-            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(dtype), init), start.T, n_steps).theta
+            theta = network.rollout(p, jax.tree.map(lambda a: a.astype(dtype), init), start.T, n_steps).theta[:, :n]
             return -jnp.mean((theta - ref.astype(theta.dtype)) ** 2)
 
         return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s", unit="rad²")
@@ -106,6 +110,9 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
         if start.model != "phase":
             raise JobError(f"{source}: key 'objective' = 'quadratic' measures distance to a phase-model gait's parameters; "
                            f"the start is model '{start.model}' (use 'track')")
+        if start.n != n:
+            raise JobError(f"{source}: key 'objective' = 'quadratic' compares the whole network with the target gait's "
+                           f"{n} oscillators; the start has {start.n} (use 'track' with hidden oscillators)")
         ref_p = target.params
 
         def fn(p: CPGParams):
