@@ -91,7 +91,7 @@ def _cpg_theta(p: CPGParams, init: CPGState, T: float, levels):
         new = network.step(p, state, T, drive=d)
         return new, network.output(new)
 
-    theta = jax.lax.scan(body, init, jnp.asarray(levels, jnp.asarray(p.omega).dtype))[1]
+    theta = jax.lax.scan(body, init, jnp.asarray(levels, jnp.result_type(*jax.tree.leaves(p))))[1]
     return jnp.concatenate([network.output(init)[None], theta])
 
 
@@ -114,14 +114,20 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
                        f"the start has {start.n}")
     if objective == "track":
         init = jax.tree.map(jnp.asarray, start.init)
-        ref = network.rollout(target.params, jax.tree.map(lambda a: a[:n], init), start.T, n_steps).theta
+        # The target plays the phase model's gait; another model's start tracks it from the gait's own state.
+        ref_init = jax.tree.map(lambda a: a[:n], init) if start.model == "phase" else jax.tree.map(jnp.asarray, target.init)
+        ref = network.rollout(target.params, ref_init, start.T, n_steps).theta
 
         def fn(p: CPGParams):
-            theta = _cpg_theta(p, jax.tree.map(lambda a: a.astype(p.omega.dtype), init), start.T, levels)[:, :n]
+            dtype = jnp.result_type(*jax.tree.leaves(p))  # any model's params (the phase model: its omega's)
+            theta = _cpg_theta(p, jax.tree.map(lambda a: a.astype(dtype), init), start.T, levels)[:, :n]
             return -jnp.mean((theta[k0:] - ref[k0:].astype(theta.dtype)) ** 2)
 
         return Objective(fn, n_steps, f"CPG tracks the '{gait}' gait at {omega:g} rad/s for {horizon:g} s{where}", unit="rad²")
     if objective == "quadratic":
+        if start.model != "phase":
+            raise JobError(f"{source}: key 'objective' = 'quadratic' measures distance to a phase-model gait's parameters; "
+                           f"the start is model '{start.model}' (use 'track')")
         if start.n != n:
             raise JobError(f"{source}: key 'objective' = 'quadratic' compares the whole network with the target gait's "
                            f"{n} oscillators; the start has {start.n} (use 'track' with hidden oscillators)")

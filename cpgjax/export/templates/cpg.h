@@ -1,4 +1,6 @@
-/* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase,
+/* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase (or,
+ * with CPG_MODEL_HOPF, _MATSUOKA, _KURAMOTO or _LEAKY, that model of
+ * cpgjax.oscillators, in float),
  * advanced by one explicit Euler step of CPG_T seconds from the old state (the
  * seed's listing with its new_* arrays), and switched between the exported gaits.
  * Portable C99; on AVR the gait tables stay in flash (see cpg_gaits.h).
@@ -14,7 +16,45 @@
 extern "C" {
 #endif
 
-#if CPG_FIXED_POINT
+#if CPG_MODEL_HOPF
+/* Hopf oscillators (cpgjax.oscillators.hopf): the Cartesian state, rad; theta = x. */
+typedef struct {
+    float x[CPG_N];
+    float y[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_MODEL_MATSUOKA
+/* Matsuoka half-centres (cpgjax.oscillators.matsuoka): membrane u and adaptation v of
+ * each oscillator's two neurons; theta = max(0, u1) - max(0, u2). */
+typedef struct {
+    float u1[CPG_N];
+    float u2[CPG_N];
+    float v1[CPG_N];
+    float v2[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_MODEL_KURAMOTO
+/* Kuramoto oscillators (cpgjax.oscillators.kuramoto): phases in [-pi, pi); theta = sin(phi). */
+typedef struct {
+    float phi[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_MODEL_LEAKY
+/* Leaky integrators (cpgjax.oscillators.leaky): membrane v and adaptation a; theta = v. */
+typedef struct {
+    float v[CPG_N];
+    float a[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_FIXED_POINT
 /* Phases in 2^32 units per turn, so wrapping is free and exact. r, x in Q26 rad;
  * dr, dx are stored as the change per step (T * rate, Q26 rad) so the Euler update
  * of r and x is one addition. theta in Q24 rad. */
