@@ -173,7 +173,7 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
     for cfg, name in zip(out, names):
         if cfg.model == "phase" and not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
             raise ExportError(f"gait '{name}': drive maps are not exported yet")
-        if cfg.params.feedback is not None:
+        if getattr(cfg.params, "feedback", None) is not None:  # only the phase model has feedback terms
             raise ExportError(f"gait '{name}': feedback terms are not exported yet (the firmware runs open loop)")
     first = out[0]
     for joint in first.joints:
