@@ -43,7 +43,7 @@ def box_corner(job_file: str):
     start = jobs.start_config(job)
     space = jobs.make_space(job, start)
     top = decode(make_space(space.base, space.variables, "project"), np.ones(space.dim))
-    return params.validate(start.replace(params=jax.tree.map(lambda a: np.asarray(a, float), top), name=f"{job.name} corner"))
+    return params.validate(start.replace(params=jax.tree.map(lambda a: np.asarray(a, float), top), name=job.name.replace("-", "_") + "_corner"))
 
 
 def main() -> None:
@@ -64,8 +64,8 @@ def main() -> None:
     ]
     records = []
     with tempfile.TemporaryDirectory() as tmp:
-        for label, configs, fixed_point, robot, target in cases:
-            out = Path(tmp) / ("fx" if fixed_point else "fl")
+        for k, (label, configs, fixed_point, robot, target) in enumerate(cases):
+            out = Path(tmp) / f"{'fx' if fixed_point else 'fl'}{k}"
             export(configs, out, fixed_point=fixed_point, robot=robot)
             r = firmware_check(out)
             rec = {"benchmark": "firmware", "case": label, "mode": r["mode"], "n": r["n"], "gaits": r["gaits"],
