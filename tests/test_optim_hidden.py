@@ -69,6 +69,20 @@ def test_hidden_oscillators_extend_the_start(tmp_path):
     np.testing.assert_array_equal(start.init.r[3:], 0.0)
 
 
+def test_a_start_with_drive_maps_gets_constant_maps_for_its_hidden_oscillators(tmp_path):
+    from cpgjax import drive
+
+    params.save(drive.with_constant_maps(gaits.hexapod_gait("forward"), default=2.0), tmp_path / "start.json")
+    job = _job(tmp_path, extra='\n[[vary]]\nparam = "omega_hi"\nentries = ["h1"]\nbounds = [1.0, 9.0]\n')
+    job = jobs.from_raw({**job.raw, "start": "start.json"}, job.source, str(tmp_path))
+    start = jobs.start_config(job)
+    m = start.params.drive
+    np.testing.assert_array_equal(m.omega_hi[3:], 6.0)  # at every drive the hidden ones run as set
+    np.testing.assert_array_equal(m.R_hi[3:], 0.5)
+    assert m.d_lo.shape == (5,) and start.default_drive == 2.0
+    assert jobs.make_space(job, start).labels[-1] == "omega_hi[h1]"
+
+
 def test_a_hidden_offset_is_not_searched(tmp_path):
     job = _job(tmp_path, extra='\n[[vary]]\nparam = "X"\nbounds = [-0.5, 0.5]\n')
     space = jobs.make_space(job, jobs.start_config(job))
