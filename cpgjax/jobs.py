@@ -118,9 +118,12 @@ HIDDEN_PREFIX = "h"  # their names: h1, h2, ...
 class HiddenSpec:
     """``[hidden]``: ``count`` oscillators named h1..hk after the start's, each with its
     natural frequency ``omega`` (rad/s), amplitude ``R`` (rad: it scales the pull on the
-    others) and initial phase ``phase`` (rad), coupled to and from every other oscillator
-    with weight ``w`` (1/s) and phase bias 0. Offsets are 0: a hidden oscillator's output
-    drives nothing."""
+    others) and initial phase ``phase`` (rad), pulling on each of the start's oscillators
+    with weight ``w`` (1/s) and phase bias 0; nothing pulls on them at the start. With
+    equal frequencies and the default phases (spread evenly) they run free in a splay
+    state whose pulls sum to zero: the start gait is the start's own, yet their pull's
+    weights and amplitudes do not start on a bound. Offsets are 0: a hidden
+    oscillator's output drives nothing."""
 
     count: int
     omega: tuple[float, ...]
@@ -330,8 +333,8 @@ def _hidden(table: dict | None, source: str) -> HiddenSpec | None:
     for key in ("omega", "R"):
         if key not in table:
             raise JobError(f"{source}: missing key 'hidden.{key}' (one number for all, or a list of {count})")
-    # Default phases spread evenly over a turn: identical hidden oscillators would stay
-    # identical under any gradient step (the network's symmetry), wasting all but one.
+    # Default phases spread evenly over a turn: their pulls cancel (sum_k sin(a + 2 pi k / n)
+    # = 0), and identical hidden oscillators would stay identical under any gradient step.
     spread = [2 * math.pi * k / count for k in range(count)]
     lim = {"omega": (-params_mod.MAX_OMEGA, params_mod.MAX_OMEGA, "rad/s"), "R": (0.0, params_mod.MAX_ANGLE, "rad"),
            "phase": (-params_mod.MAX_STATE, params_mod.MAX_STATE, "rad"), "w": (-params_mod.MAX_COUPLING, params_mod.MAX_COUPLING, "1/s")}
@@ -363,9 +366,12 @@ def with_hidden(config: CPGConfig, hidden: HiddenSpec, source: str = "job") -> C
     p, s = config.params, config.init
 
     def grow(matrix, fill):
-        out = np.full((n + k, n + k), fill, float)
+        # w[i, j] is j's pull on i: the hidden ones pull on the start's oscillators with
+        # ``fill``; nothing pulls on a hidden one, so they keep their splay state (a pull
+        # among them would make it unstable: in float32 it fell apart within the warm-up)
+        out = np.zeros((n + k, n + k))
         out[:n, :n] = np.asarray(matrix, float)
-        np.fill_diagonal(out[n:, n:], 0.0)
+        out[:n, n:] = fill
         return out
 
     def vec(a, extra):

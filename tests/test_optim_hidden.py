@@ -58,15 +58,28 @@ def test_hidden_oscillators_extend_the_start(tmp_path):
     assert start.joints == fwd.joints + ("h1", "h2")
     p = start.params
     np.testing.assert_array_equal(p.w[:3, :3], fwd.params.w)  # the robot's network as it was
-    np.testing.assert_array_equal(p.w[3:, :3], 0.5)
-    np.testing.assert_array_equal(p.w[:3, 3:], 0.5)
-    assert p.w[3, 4] == p.w[4, 3] == 0.5 and p.w[3, 3] == p.w[4, 4] == 0.0
+    np.testing.assert_array_equal(p.w[:3, 3:], 0.5)  # they pull on the start's oscillators
+    np.testing.assert_array_equal(p.w[3:], 0.0)  # nothing pulls on them
     np.testing.assert_array_equal(p.phi[3:], 0.0)
     np.testing.assert_array_equal(p.omega[3:], 6.0)
     np.testing.assert_array_equal(p.R[3:], 0.5)
     np.testing.assert_array_equal(p.X[3:], 0.0)
     np.testing.assert_allclose(start.init.phi[3:], [0.0, math.pi])  # spread over a turn by default
     np.testing.assert_array_equal(start.init.r[3:], 0.0)
+
+
+def test_the_hidden_splay_leaves_the_start_gait_as_it_was():
+    """hexapod-hidden-131's start: 5 hidden oscillators pulling with w = 0.5 /s and R = 0.52
+    rad, spread over a turn, cancel: after the 30 s warm-up the joints follow the forward
+    gait (measured 4.7e-4 rad). With pulls among them as well the splay is unstable (in
+    float32 it falls apart within the warm-up) and the gait moves."""
+    job = jobs.load(ROOT / "optimize" / "hexapod-hidden-131.toml")
+    start, fwd = jobs.start_config(job), gaits.hexapod_gait("forward")
+    steps = 3200
+    theta = [np.asarray(network.simulate(c, steps * c.T).theta[-300:, :3]) for c in (start, fwd)]
+    assert np.abs(theta[0] - theta[1]).max() < 2e-3
+    crowd = start.with_params(w=np.where(np.eye(start.n) > 0, 0.0, np.maximum(start.params.w, 0.5 * (np.arange(start.n) >= 3))))
+    assert np.abs(np.asarray(network.simulate(crowd, steps * start.T).theta[-300:, :3]) - theta[1]).max() > 0.1
 
 
 def test_a_start_with_drive_maps_gets_constant_maps_for_its_hidden_oscillators(tmp_path):
