@@ -101,6 +101,24 @@ def pool(links: Links, depth: float = 0.12, shore_x: float = 1.0, **water) -> Me
     return Medium(Water(surface_z=depth, shore_x=shore_x, **water), links)
 
 
+# The worlds a robot runs in (``Robot.world`` its default; ``--world``, a job's
+# ``options.world``): the flat floor (z = 0) dry, under water 20 cm deep everywhere
+# (deeper than the salamander floats), or with the pool of :func:`pool` beyond x = 1 m.
+WORLDS = ("ground", "water", "pool")
+DEEP = 0.2  # m, the "water" world's surface
+
+
+def world(name: str, links: Links) -> Medium | None:
+    """The medium of a named world (None for dry ground: the rollout without media)."""
+    if name == "ground":
+        return None
+    if name == "water":
+        return Medium(Water(surface_z=DEEP), links)
+    if name == "pool":
+        return pool(links)
+    raise InputError(f"unknown world '{name}' (choose from {', '.join(WORLDS)})")
+
+
 # --------------------------------------------------------------------------- the maths
 
 

@@ -6,7 +6,13 @@ Joint names, signs, offsets and limits live here and nowhere else. A set-point
     ctrl = clip(sign * theta + offset, lo, hi)
 
 where ``[lo, hi]`` is the actuator joint's range in the MJCF (intersected with the
-actuator's ctrlrange), unless the map names a tighter clamp.
+actuator's ctrlrange), unless the map names a tighter clamp. A map may instead read a
+linear combination of oscillators, ``theta = sum_k w_k theta_k`` (the salamander's body
+joint is its left minus its right oscillator), and may read the oscillators' phases
+instead of their outputs (``source="phase"``: a joint that rotates continuously with
+the phase, the salamander's limbs). Robots with such maps list their network's
+oscillators (``Robot.network``); their definitions live in modules of their own
+(:mod:`cpgjax.salamander`), registered at the end of this file.
 
 hexapod3 sign conventions (from the mechanism's geometry; the MJCF's joint axes are
 plain right-hand-rule axes, x forward, y left, z up):
@@ -53,23 +59,54 @@ def mjcf_path(filename: str) -> Path:
     raise ModelError(f"model file '{filename}' not found in {_PACKAGE.parent / 'mjcf'} or {_PACKAGE / 'mjcf'}")
 
 
+SOURCES = ("output", "phase")  # what a map reads of its oscillators
+
+
 @dataclasses.dataclass(frozen=True)
 class JointMap:
-    """How one oscillator drives one actuator.
+    """How oscillators drive one actuator.
 
     Attributes:
-      oscillator: the oscillator's name (a params file's ``joints`` entry).
+      oscillator: the oscillator's name (a params file's ``joints`` entry), or
+        ``((name, weight), ...)``: the set-point is then the weighted sum of those
+        oscillators' values (e.g. ``(("body_l0", 1.0), ("body_r0", -1.0))``).
       actuator: the MJCF actuator's name.
       sign: +1 or -1, set-point direction to actuator direction.
       offset: rad, added after the sign (the actuator's angle at set-point 0).
       clamp: optional (lo, hi) rad; None takes the joint's range from the MJCF.
+      source: ``"output"`` (default): the oscillators' set-points theta;
+        ``"phase"``: their phases phi (unbounded: the joint turns round with the phase).
     """
 
-    oscillator: str
+    oscillator: str | tuple[tuple[str, float], ...]
     actuator: str
     sign: float = 1.0
     offset: float = 0.0
     clamp: tuple[float, float] | None = None
+    source: str = "output"
+
+    def __post_init__(self):
+        if self.source not in SOURCES:
+            raise ModelError(f"joint map of actuator '{self.actuator}': source '{self.source}' is not one of {', '.join(SOURCES)}")
+        for name, w in self.terms:
+            if not math.isfinite(w):
+                raise ModelError(f"joint map of actuator '{self.actuator}': weight of '{name}' is not finite")
+
+    @property
+    def terms(self) -> tuple[tuple[str, float], ...]:
+        """``((oscillator, weight), ...)``: one term of weight 1 for a plain map."""
+        if isinstance(self.oscillator, str):
+            return ((self.oscillator, 1.0),)
+        return tuple((str(n), float(w)) for n, w in self.oscillator)
+
+    @property
+    def single(self) -> bool:
+        """One oscillator's output, weight 1: the map the firmware can run."""
+        return isinstance(self.oscillator, str) and self.source == "output"
+
+    def describe(self) -> str:
+        terms = " ".join(f"{'-' if w < 0 else '+'} {'' if abs(w) == 1 else f'{abs(w):g} '}{n}" for n, w in self.terms)
+        return f"{self.source}s ({terms.removeprefix('+ ')})"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,13 +116,19 @@ class Robot:
     Attributes:
       name: registry key.
       mjcf: file name under ``mjcf/``.
-      joints: one :class:`JointMap` per actuated oscillator, in network order; a
-        network may have more oscillators after these (hidden: they only couple).
+      joints: one :class:`JointMap` per actuator; with plain maps (one oscillator
+        each) in network order; a network may have more oscillators after the robot's
+        (hidden: they only couple).
       torso: the body whose pose the objectives measure.
       gaits: names of the built-in gaits.
       gait_fn: name -> CPGConfig for those gaits.
       fall_up_z: the torso counts as fallen when its up axis' z component drops below.
       description: one line for people.
+      network: the robot's oscillators in network order, where maps combine several
+        (every name a map reads must be in it); empty (default): each plain map's
+        oscillator, in map order.
+      world: the world it runs in unless told otherwise (:data:`cpgjax.media.WORLDS`:
+        ``ground``, ``water``, ``pool``).
     """
 
     name: str
@@ -96,9 +139,22 @@ class Robot:
     gait_fn: Callable[[str], CPGConfig]
     fall_up_z: float = 0.5
     description: str = ""
+    network: tuple[str, ...] = ()
+    world: str = "ground"
+
+    def __post_init__(self):
+        if not self.network and not all(isinstance(j.oscillator, str) for j in self.joints):
+            raise ModelError(f"robot '{self.name}': maps that combine oscillators need the robot's network (Robot.network)")
+        known = set(self.oscillators)
+        for j in self.joints:
+            for name, _ in j.terms:
+                if name not in known:
+                    raise ModelError(f"robot '{self.name}': actuator '{j.actuator}' reads '{name}', not one of its oscillators")
 
     @property
     def oscillators(self) -> tuple[str, ...]:
+        if self.network:
+            return tuple(self.network)
         return tuple(j.oscillator for j in self.joints)
 
     @property
@@ -113,7 +169,7 @@ class Robot:
     def hidden(self, config: CPGConfig) -> tuple[str, ...]:
         """The config's hidden oscillators: those after the robot's, which drive no
         actuator and only couple (the seed's "additional oscillators")."""
-        return tuple(config.joints[len(self.joints):])
+        return tuple(config.joints[len(self.oscillators):])
 
     def check_config(self, config: CPGConfig) -> None:
         """A params file must name this robot's oscillators first, in this order; any
@@ -206,9 +262,10 @@ def resolve(m: mujoco.MjModel, jm: JointMap, source: str) -> Resolved:
 
     a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, jm.actuator)
     if a < 0:
+        what = f"oscillator '{jm.oscillator}'" if jm.single else jm.describe()
         have = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"#{i}" for i in range(m.nu)]
         raise ModelError(
-            f"{source}: no actuator '{jm.actuator}' for oscillator '{jm.oscillator}' (the model has: {', '.join(have) or 'none'})"
+            f"{source}: no actuator '{jm.actuator}' for {what} (the model has: {', '.join(have) or 'none'})"
         )
     if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
         raise ModelError(f"{source}: actuator '{jm.actuator}' must drive a joint")
@@ -229,3 +286,7 @@ def resolve_robot(robot: Robot) -> tuple[Resolved, ...]:
     """Every joint map of ``robot`` against its own MJCF (read with MuJoCo's C library)."""
     m = load_model(robot.mjcf_path)
     return tuple(resolve(m, jm, robot.mjcf) for jm in robot.joints)
+
+
+# Robots defined in modules of their own register themselves in ROBOTS on import.
+from cpgjax import salamander  # noqa: E402, F401

@@ -88,15 +88,19 @@ class Plant:
       mjx_model: the same on the JAX device.
       T: CPG step, s.
       substeps: physics steps per CPG step.
-      actuators: actuator ids, one per registry oscillator (the network's first ones;
-        any oscillators after them are hidden and drive nothing).
+      actuators: actuator ids, one per joint map (the network's first oscillators
+        drive them; any after the robot's are hidden and drive nothing).
       qadr: qpos address of each actuator's joint.
-      sign, offset, lo, hi: (N,) the map ``clip(sign * theta + offset, lo, hi)``.
+      sign, offset, lo, hi: (A,) the map ``clip(sign * theta + offset, lo, hi)``.
+      mix, phase_mix: (A, K) weights of the robot's K oscillators' outputs and phases
+        in each actuator's set-point (``theta = mix @ outputs + phase_mix @ phases``);
+        None where the maps are plain (actuator k reads oscillator k's output: the
+        program is then the one-oscillator map exactly) or read no phase.
       links: joint equalities ``q[a] = c0 + c1 * q[b]`` as (a, b, c0, c1), used to
         place coupled joints consistently at the start.
       root_qadr: qpos address of the torso's free joint.
-      foot_geoms: geoms that touch the floor (from the contact pairs), for placing the
-        robot on it.
+      foot_geoms: the robot's geoms in contact pairs (its feet; the pairs' other
+        geoms, planes or boxes, are the world's), for placing the robot on the floor.
       mass: total mass, kg.
     """
 
@@ -116,6 +120,8 @@ class Plant:
     torso: int
     foot_geoms: np.ndarray
     mass: float
+    mix: np.ndarray | None = None
+    phase_mix: np.ndarray | None = None
 
     @property
     def timestep(self) -> float:
@@ -176,9 +182,10 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
     free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and m.jnt_bodyid[j] == torso]
     if not free:
         raise ModelError(f"{source}: body '{robot.torso}' has no free joint")
-    feet = sorted({int(g) for pair in zip(m.pair_geom1, m.pair_geom2) for g in pair if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE})
+    feet = _robot_geoms(m, torso, {int(g) for pair in zip(m.pair_geom1, m.pair_geom2) for g in pair})
     if not feet:
         raise ModelError(f"{source}: no <contact><pair> with the floor: list the foot-floor pairs explicitly")
+    mix, phase_mix = _mix(robot)
     mjx = _mjx()
     try:
         mx = mjx.put_model(m)
@@ -204,7 +211,30 @@ def plant_from_model(robot: Robot, m: mujoco.MjModel, T: float = DEFAULT_T, sour
         torso=torso,
         foot_geoms=np.array(feet),
         mass=float(m.body_subtreemass[torso]),
+        mix=mix,
+        phase_mix=phase_mix,
     )
+
+
+def _robot_geoms(m, torso: int, geoms) -> list[int]:
+    """Those of ``geoms`` on the robot's bodies (the torso's kinematic tree); the rest
+    (the floor, a pool's floor, steps) belong to the world."""
+    root = int(m.body_rootid[torso])
+    return sorted(g for g in geoms if m.geom_bodyid[g] != 0 and int(m.body_rootid[m.geom_bodyid[g]]) == root)
+
+
+def _mix(robot: Robot) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The maps' weights as (A, K) matrices over the robot's K oscillators (outputs,
+    phases); (None, None) for plain maps, so that their program stays as it was."""
+    names = robot.oscillators
+    if all(jm.single for jm in robot.joints) and tuple(jm.oscillator for jm in robot.joints) == names:
+        return None, None
+    where = {n: k for k, n in enumerate(names)}
+    out = {src: np.zeros((len(robot.joints), len(names))) for src in robots.SOURCES}
+    for a, jm in enumerate(robot.joints):
+        for name, w in jm.terms:
+            out[jm.source][a, where[name]] += w
+    return (out["output"] if out["output"].any() else None), (out["phase"] if out["phase"].any() else None)
 
 
 def load_model(path) -> mujoco.MjModel:
@@ -215,6 +245,18 @@ def load_model(path) -> mujoco.MjModel:
 def load_plant(robot: Robot, T: float = DEFAULT_T) -> Plant:
     """The registry robot's plant (cached: one per robot and T per process)."""
     return plant_from_model(robot, load_model(robot.mjcf_path), T)
+
+
+@functools.lru_cache(maxsize=16)
+def world_medium(plant: Plant, world: str | None = None):
+    """The :class:`cpgjax.media.Medium` of a named world (default the robot's own,
+    ``Robot.world``) for this plant's links; None for dry ground."""
+    from cpgjax import media
+
+    name = plant.robot.world if world is None else world
+    if name not in media.WORLDS:
+        raise InputError(f"unknown world '{name}' (choose from {', '.join(media.WORLDS)})")
+    return media.world(name, media.links_from_model(plant.mj_model))
 
 
 def check_differentiable(plant: Plant) -> None:
@@ -267,14 +309,23 @@ class SimOut(NamedTuple):
     qpos: jax.Array
 
 
-def controls(plant: Plant, theta):
-    """Oscillator set-points -> actuator controls (sign, offset, clamp to the joint range).
-    Only the first A oscillators (the registry's, one per actuator) drive; hidden ones
-    after them do not."""
-    n_act = len(plant.sign)
-    if theta.shape[-1] != n_act:
-        theta = theta[..., :n_act]
-    return jnp.clip(plant.sign * theta + plant.offset, plant.lo, plant.hi)
+def controls(plant: Plant, theta, phi=None):
+    """Oscillator set-points (and phases, for maps that read them) -> actuator controls
+    (the maps' weights, sign, offset, clamp to the joint range). Only the robot's
+    oscillators (the network's first) drive; hidden ones after them do not."""
+    if plant.mix is None and plant.phase_mix is None:
+        n_act = len(plant.sign)
+        if theta.shape[-1] != n_act:
+            theta = theta[..., :n_act]
+        return jnp.clip(plant.sign * theta + plant.offset, plant.lo, plant.hi)
+    u = 0.0
+    for mix, value in ((plant.mix, theta), (plant.phase_mix, phi)):
+        if mix is None:
+            continue
+        if value is None:
+            raise InputError(f"robot '{plant.robot.name}' has joints driven by oscillator phases: pass the phases too")
+        u = u + value[..., : mix.shape[1]] @ jnp.asarray(mix.T, value.dtype)
+    return jnp.clip(plant.sign * u + plant.offset, plant.lo, plant.hi)
 
 
 def _pose(plant: Plant, qpos):
@@ -286,12 +337,12 @@ def _pose(plant: Plant, qpos):
     return pos, heading, up_z
 
 
-def initial_data(plant: Plant, theta0, model=None, floor_z: float = 0.0):
-    """Physics state at rest: joints at ``controls(theta0)``, torso level with its
+def initial_data(plant: Plant, theta0, model=None, floor_z: float = 0.0, phi0=None):
+    """Physics state at rest: joints at ``controls(theta0, phi0)``, torso level with its
     lowest foot on the floor (so no start with a foot under it)."""
     mjx = _mjx()
     model = plant.mjx_model if model is None else model
-    ctrl = controls(plant, theta0)
+    ctrl = controls(plant, theta0, phi0)
     q = jnp.asarray(plant.mj_model.qpos0, ctrl.dtype)
     r = plant.root_qadr
     q = q.at[r : r + 3].set(jnp.asarray(plant.mj_model.body_pos[plant.torso], ctrl.dtype))
@@ -382,7 +433,7 @@ def rollout(
             d = d.replace(xfrc_applied=d.xfrc_applied.at[plant.torso].set(push))
         state = network.step(params, state, T, drive=level)
         theta = network.output(state)
-        ctrl = controls(plant, theta)
+        ctrl = controls(plant, theta, state.phi)
         d = d.replace(ctrl=ctrl)
         d, p = jax.lax.scan(physics, d, None, length=plant.substeps, unroll=unroll > 1)
         pos, heading, up_z = _pose(plant, d.qpos)
@@ -462,7 +513,7 @@ def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps:
         # its cycle a start begins then does not depend on omega through the warm-up
         # (which would add a spurious, noisy term to d objective / d omega).
         state = state._replace(phi=state.phi - state.phi[0] + shift)
-        data = initial_data(plant, network.output(state), model)
+        data = initial_data(plant, network.output(state), model, phi0=state.phi)
         return rollout(plant, params, state, data, n_steps, events, model, **rollout_kw)[2]
 
     return jax.vmap(one)(shifts)
@@ -488,9 +539,10 @@ def _as_events(events: Events | None, dtype) -> Events | None:
 
 def default_init(robot: Robot, objective: str) -> CPGState:
     """Initial CPG state for an objective when none is given: the robot's gait of the
-    same name (forward, backward, cw, ccw), i.e. phases on its locked pattern."""
+    same name (forward, backward, cw, ccw), i.e. phases on its locked pattern; a robot
+    without that gait starts from its first."""
     gait = {"forward": "forward", "backward": "backward", "turn_cw": "cw", "turn_ccw": "ccw"}[objective]
-    return robot.gait(gait).init
+    return robot.gait(gait if gait in robot.gaits else robot.gaits[0]).init
 
 
 class Push(NamedTuple):
@@ -510,7 +562,7 @@ def build_events(plant: Plant, n_steps: int, pushes: Sequence[Push] = (),
     ``n_osc``: oscillators in the network (default one per actuator)."""
     if not pushes and not perturbations and drive is None:
         return None
-    n = len(plant.robot.joints) if n_osc is None else n_osc
+    n = len(plant.robot.oscillators) if n_osc is None else n_osc
     _, sched = network.build_schedule(
         CPGParams(*(np.zeros(s) for s in [(n,), (n, n), (n, n), (n,), (n,), (), ()])),
         n, plant.T, n_steps, (), perturbations)
@@ -549,6 +601,7 @@ def make_objective(
     unroll: int = 1,
     pushes: Sequence[Push] = (),
     drive: drive_mod.Command | None = None,
+    world: str | None = None,
     dtype=jnp.float32,
 ):
     """``f(params) -> scalar``: the mean over ``n_starts`` starts of the named objective
@@ -569,6 +622,8 @@ def make_objective(
         tuned with them has to keep walking when pushed.
       drive: the drive command (params with drive maps; time from the end of the
         warm-up). Params without maps take none.
+      world: ``ground``, ``water`` or ``pool`` (:data:`cpgjax.media.WORLDS`); default
+        the robot's (``Robot.world``).
       dtype: float32 (default) or float64 (needs ``jax.enable_x64``).
 
     Returns:
@@ -591,10 +646,11 @@ def make_objective(
     pick = objectives.OBJECTIVES[objective]
     levels = None if drive is None else drive_mod.per_step(drive, n_steps, T)
     events = _as_events(build_events(plant, n_steps, pushes, n_osc=len(init.phi), drive=levels), dtype)
+    medium = world_medium(plant, world)
 
     def with_shifts(params: CPGParams, start_shifts):
         outs = run_starts(plant, _as_params(params, dtype), init, jnp.asarray(start_shifts, dtype), n_steps, n_warm,
-                          events, remat=remat, chunk=chunk, truncate=truncate, unroll=unroll)
+                          events, remat=remat, chunk=chunk, truncate=truncate, unroll=unroll, medium=medium)
         m = batch_metrics(plant, outs)
         return jnp.mean(pick(m))
 
@@ -614,9 +670,10 @@ def make_objective(
 # --------------------------------------------------------------------------- evaluate
 
 
-@functools.partial(jax.jit, static_argnames=("plant", "n_steps", "n_warm", "objective"))
-def _evaluate_jit(plant, params, init, shifts, events, n_steps, n_warm, objective):
-    outs = run_starts(plant, params, init, shifts, n_steps, n_warm, events, remat=False)
+@functools.partial(jax.jit, static_argnames=("plant", "n_steps", "n_warm", "objective", "world"))
+def _evaluate_jit(plant, params, init, shifts, events, n_steps, n_warm, objective, world):
+    outs = run_starts(plant, params, init, shifts, n_steps, n_warm, events, remat=False,
+                      medium=world_medium(plant, world))
     m = batch_metrics(plant, outs)
     mean = {k: jnp.mean(v.astype(shifts.dtype)) for k, v in m.items()}
     mean["objective"] = objectives.OBJECTIVES[objective](mean)
@@ -635,6 +692,7 @@ def evaluate(
     perturbations: Sequence[network.Perturbation] = (),
     return_outputs: bool = False,
     drive: drive_mod.Command | None = None,
+    world: str | None = None,
 ) -> dict:
     """Run the evaluation protocol for a params file and return its metrics.
 
@@ -653,6 +711,7 @@ def evaluate(
       given a command, the result also has ``drive`` (the command as text) and
       ``segments``: the same metrics for each stretch between consecutive breakpoints
       (``t0``, ``t1`` s from the end of the warm-up, drives ``d0``, ``d1`` at them).
+      ``world``: as :func:`make_objective` (the result names it).
     """
     _check_objective(objective)
     robot.check_config(config)
@@ -669,12 +728,15 @@ def evaluate(
     params = _as_params(config.params, dtype)
     init = CPGState(*(jnp.asarray(a, dtype) for a in config.init))
     events = _as_events(events, dtype)
-    mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm, objective)
+    world = robot.world if world is None else world
+    world_medium(plant, world)  # an unknown world is an InputError before anything compiles
+    mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm,
+                                    objective, world)
     result = {k: float(v) for k, v in mean.items()}
     result["fell_fraction"] = result.pop("fell")
     result["fell"] = bool(np.any(np.asarray(per["fell"])))
     result.update(objective_name=objective, physics_steps=int(n_starts * n_steps * plant.substeps),
-                  n_starts=n_starts, seconds=float(seconds), seed=int(seed))
+                  n_starts=n_starts, seconds=float(seconds), seed=int(seed), world=world)
     if drive is not None:
         result["drive"] = str(drive)
         result["segments"] = segment_metrics(plant, drive, outs, seconds)
@@ -716,13 +778,13 @@ def segment_metrics(plant: Plant, drive: drive_mod.Command, outs: SimOut, second
 
 
 def grad(robot: Robot, config: CPGConfig, seconds: float, seed: int = 0, objective: str = "forward",
-         n_starts: int = DEFAULT_STARTS, warmup: float = DEFAULT_WARMUP) -> tuple[float, CPGParams]:
+         n_starts: int = DEFAULT_STARTS, warmup: float = DEFAULT_WARMUP, world: str | None = None) -> tuple[float, CPGParams]:
     """The objective :func:`evaluate` reports and its gradient w.r.t. the CPG params
     (params with drive maps at their default drive)."""
     robot.check_config(config)
     drive = None if config.default_drive is None else drive_mod.constant_command(config.default_drive)
     f = make_objective(robot, seconds, objective, n_starts, seed, init=config.init, warmup=warmup, T=float(config.T),
-                       drive=drive)
+                       drive=drive, world=world)
     check_differentiable(f.plant)
     value, g = _value_and_grad(f)(jax.tree.map(jnp.asarray, config.params))
     return float(value), jax.tree.map(np.asarray, g)
