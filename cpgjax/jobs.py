@@ -350,12 +350,19 @@ def load(path: str | Path) -> Job:
 
 
 def start_config(job: Job) -> CPGConfig:
-    """The start gait: a built-in gait name, or a params file relative to the job file."""
+    """The start gait: a built-in gait name (the job's robot's, e.g. the salamander's
+    ``walk``, or the hexapod's), or a params file relative to the job file."""
+    from cpgjax import robots
+
+    robot = robots.ROBOTS.get(job.robot)
+    if robot is not None and job.start in robot.gaits:
+        return robot.gait(job.start)
     if job.start in gaits.GAITS:
         return gaits.hexapod_gait(job.start)
     path = Path(job.folder) / job.start
     if not path.exists():
-        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.GAITS)}) nor a file")
+        names = robot.gaits if robot is not None else gaits.GAITS
+        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(names)}) nor a file")
     try:
         config = params_mod.load(path)
     except InputError as err:

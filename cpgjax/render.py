@@ -109,9 +109,10 @@ def write_rollout_video(plant, qpos: np.ndarray, path: str | Path, fps: float = 
 
 def render_config(robot, config, seconds: float, path: str | Path, warmup: float | None = None, seed: int = 0,
                   fps: float = DEFAULT_FPS, width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1],
-                  drive=None) -> dict:
+                  drive=None, world: str | None = None) -> dict:
     """`cpgjax render`: one start of the evaluation protocol (``sim.evaluate`` with
-    ``n_starts=1``, at the drive command ``drive`` if given) rendered to ``path``.
+    ``n_starts=1``, at the drive command ``drive`` if given, in ``world``, default the
+    robot's) rendered to ``path``.
     Returns evaluate's metrics, with ``outputs``."""
     if Path(path).suffix.lower() not in SUFFIXES:
         raise InputError(f"video must end with .mp4 or .gif, got '{path}'")
@@ -119,7 +120,8 @@ def render_config(robot, config, seconds: float, path: str | Path, warmup: float
     from cpgjax import sim
 
     kwargs = {} if warmup is None else {"warmup": warmup}
-    result = sim.evaluate(robot, config, seconds, seed=seed, n_starts=1, return_outputs=True, drive=drive, **kwargs)
+    result = sim.evaluate(robot, config, seconds, seed=seed, n_starts=1, return_outputs=True, drive=drive, world=world,
+                          **kwargs)
     plant = sim.load_plant(robot, float(config.T))
     write_rollout_video(plant, result["outputs"].qpos[0], path, fps, width, height)
     return result

@@ -23,6 +23,8 @@ The default world is the pool (:func:`cpgjax.media.pool`): ground up to x = 1 m,
 
 from __future__ import annotations
 
+import numpy as np
+
 from cpgjax import networks
 from cpgjax.params import CPGConfig
 from cpgjax.robots import JointMap, Robot
@@ -57,8 +59,107 @@ SALAMANDER = Robot(
     gait_fn=gait,
     network=networks.SALAMANDER_JOINTS,
     world="pool",
+    # Fallen = the head's up axis below horizontal (on its side or upside down), not the
+    # hexapod's 60 deg: the rotating front limbs vault the head, which pitches by up to
+    # 55 deg while walking at d = 2 (up_z 0.55-0.7, measured over a 30 s ramp) and 70 deg
+    # when the start drops it from two diagonal feet onto its belly (0.32).
+    fall_up_z=0.0,
     description="Salamandra robotica (Ijspeert et al. 2007): 6 body joints, 4 rotating limbs, walks and swims",
 )
+
+# --------------------------------------------------------------------------- measuring a gait
+# Host-side numpy over one rollout's recorded outputs (cpgjax.sim.SimOut of one start).
+
+JOINT_SPACING = 0.09  # m between body joints (the MJCF's element length)
+
+
+def body_wave(joint_angles, T: float) -> dict:
+    """The body's wave from its joint angles (n, 6), head to tail, sampled every ``T`` s:
+    ``freq_hz`` (the strongest frequency of the summed spectrum), ``lags`` (5,) rad by
+    which each joint lags the one ahead of it at that frequency (wrapped to (-pi, pi]),
+    ``wavelengths`` over the body length (``LENGTH``) at the mean lag per joint, and
+    ``travelling``: mean |sin(lag)|, about 0 for a standing wave (neighbours in phase or
+    anti-phase), 0.7 for Ijspeert's swimming lag of 2 pi / 8 per segment."""
+    q = np.asarray(joint_angles, float)
+    q = q - q.mean(0)
+    pad = 16 * len(q)  # zero-padded: the peak's frequency to 1/16 of a bin
+    spec = np.fft.rfft(q, n=pad, axis=0)
+    k = 1 + int(np.argmax(np.sum(np.abs(spec[1:]) ** 2, axis=1)))
+    c = spec[k]
+    lags = np.angle(c[:-1] * np.conj(c[1:]))
+    return {
+        "freq_hz": k / (pad * T),
+        "lags": lags,
+        "wavelengths": float(np.mean(lags) / (2 * np.pi) * LENGTH / JOINT_SPACING),
+        "travelling": float(np.mean(np.abs(np.sin(lags)))),
+    }
+
+
+def speed(pos, heading, T: float, period: float | None = None) -> float:
+    """Forward speed in body lengths per second: the head's displacement along its mean
+    heading over the samples, per time. The head swings with the body wave, so its
+    heading at one instant is no direction of travel; the circular mean is. With
+    ``period`` (s, the gait's cycle) the positions are averaged over one cycle first, so
+    a window of a few cycles does not measure where in its lurch the head ends."""
+    pos, heading = np.asarray(pos, float), np.asarray(heading, float)
+    u = np.array([np.mean(np.cos(heading)), np.mean(np.sin(heading))])
+    u /= np.linalg.norm(u)
+    ahead = pos[:, :2] @ u
+    if period is not None:
+        k = max(1, round(period / T))
+        if k >= len(ahead):
+            raise ValueError(f"speed over {len(ahead)} samples cannot average over a cycle of {k}")
+        ahead = np.convolve(ahead, np.ones(k) / k, mode="valid")
+    return float((ahead[-1] - ahead[0]) / ((len(ahead) - 1) * T) / LENGTH)
+
+
+def period(drive: float) -> float:
+    """s, the gait's cycle at a drive: the limbs' below d = 3, the body's above
+    (Ijspeert's frequency maps, cpgjax.networks)."""
+    nu = networks._limb(drive)[0] if drive <= networks.LIMB_RANGE[1] else networks._body(drive)[0]
+    return 1.0 / nu
+
+
+def rollouts(levels, waters, seconds: float, warmup: float = 0.0, shift: float = 0.0, config: CPGConfig | None = None):
+    """The salamander in several cases at once, one compiled program: case k runs at the
+    drive ``levels[k]`` (one per CPG step, (K, n)) in the water ``waters[k]`` (a
+    :class:`cpgjax.media.Water` whose leaves have a leading axis K; density 0 is dry
+    ground), after ``warmup`` s of CPG alone at its first drive, from the gait's
+    initial state with the first oscillator's phase at ``shift`` (the evaluation
+    protocol's one start). Returns :class:`cpgjax.sim.SimOut` with leading axis K."""
+    import jax
+    import jax.numpy as jnp
+
+    from cpgjax import media, sim
+
+    plant = sim.load_plant(SALAMANDER)
+    config = gait("walk") if config is None else config
+    n, n_warm = plant.steps(seconds), plant.steps(warmup)
+    links = media.links_from_model(plant.mj_model)
+    f32 = lambda tree: jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), tree)  # noqa: E731
+    params, init = f32(config.params), f32(config.init)
+    quiet = f32(sim.build_events(plant, n, n_osc=config.n, drive=np.zeros(n)))
+    shifts = jnp.asarray([shift], jnp.float32)
+
+    @jax.jit
+    def run(levels, waters):
+        def one(level, water):
+            events = quiet._replace(drive=level)
+            out = sim.run_starts(plant, params, init, shifts, n, n_warm, events, remat=False,
+                                 medium=media.Medium(water, links))
+            return jax.tree.map(lambda a: a[0], out)
+
+        return jax.vmap(one)(levels, waters)
+
+    return jax.tree.map(np.asarray, run(jnp.asarray(levels, jnp.float32), f32(waters)))
+
+
+def stack_waters(waters):
+    """Waters as one :class:`cpgjax.media.Water` with a leading case axis."""
+    import jax
+
+    return jax.tree.map(lambda *a: np.stack([np.asarray(x, np.float32) for x in a]), *waters)
+
 
 # Registers itself; cpgjax.robots imports this module at its end (either may be imported first).
 from cpgjax import robots as _robots  # noqa: E402

@@ -1,9 +1,11 @@
 """The salamander model (mjcf/salamander.xml) in MuJoCo C and MJX, on the ground and in
 the pool (cpgjax/media.py through ``sim.rollout(medium=)``).
 
-One compiled MJX program (module fixture): four cases vmapped over CPG amplitudes and
-water, 2 s each: at rest on dry ground, moving on dry ground (replayed in MuJoCo C for
-parity), at rest in water (floating), moving across the pool's edge."""
+The registry robot (cpgjax/salamander.py) with Ijspeert's drive-map network. One
+compiled MJX program (module fixture): five cases vmapped over the drive, the water and
+the initial phases, 6 s each after a 3 s CPG warm-up: at rest on dry ground, walking on
+dry ground (d = 2; replayed in MuJoCo C for parity), at rest in water (floating),
+swimming (d = 5), and a drive ramp 2 -> 4 from the pool's edge into the pool."""
 
 from __future__ import annotations
 
@@ -14,29 +16,27 @@ import numpy as np
 import pytest
 
 from cpgjax import media, network, robots, sim
+from cpgjax import salamander as sal
 from cpgjax.params import CPGParams, CPGState
 
-# The registry entry comes with the drive maps (issue 13 item 3); until then one
-# oscillator per actuator, identity map, is enough to move every servo.
-ACTUATORS = tuple(f"joint_{i}" for i in range(1, 7)) + ("limb_lf", "limb_rf", "limb_lh", "limb_rh")
-ROBOT = robots.Robot(name="salamander", mjcf="salamander.xml", joints=tuple(robots.JointMap(a, a) for a in ACTUATORS),
-                     torso="head", gaits=(), gait_fn=lambda name: None)
-N = len(ACTUATORS)
-SECONDS = 2.0
-# A travelling body wave (1 Hz, 0.4 rad, 1/8 cycle per joint) and limbs swinging
-# 0.6 rad in diagonal pairs: enough to move every joint and the robot.
-R_MOVE = np.r_[np.full(6, 0.4), np.full(4, 0.6)]
-PHASE = np.r_[-np.arange(6) * 2 * np.pi / 8, [0.0, np.pi, np.pi, 0.0]]
+ROBOT = sal.SALAMANDER
+N = len(ROBOT.oscillators)
+SECONDS = 6.0
+WARMUP = 3.0  # CPG alone before the physics, at each case's first drive (phases lock)
 DRY = media.Water(density=0.0)
-FLOAT = media.Water(surface_z=0.2)  # water over the whole floor, deeper than the robot floats
-SHORE_X = 0.45
-POOL = media.Water(surface_z=0.12, shore_x=SHORE_X)  # the head starts 5 cm from the edge
-CASES = {"rest": (0.0, DRY), "moving": (1.0, DRY), "floating": (0.0, FLOAT), "wading": (1.0, POOL)}
-
-
-def _params(R):
-    return CPGParams(jnp.full(N, 2 * jnp.pi), jnp.zeros((N, N)), jnp.zeros((N, N)), R, jnp.zeros(N),
-                     jnp.float32(20.0), jnp.float32(20.0))
+FLOAT = media.Water(surface_z=media.DEEP)  # the "water" world: deeper than the robot floats
+SHORE_X = 0.0  # the ramp's pool: the head and front half start in the water, the tail on land
+POOL = media.Water(surface_z=0.12, shore_x=SHORE_X)
+RAMP = ((0.0, 2.0), (1.0, 2.0), (2.0, 4.0))  # (t s, drive): walk, then swim
+SWIM_DRIVE = 5.0  # high drive (Ijspeert's top of the swimming range)
+# case: (drive command as breakpoints, water, start from rest (all phases 0: legs down))
+CASES = {
+    "rest": (((0.0, 0.0),), DRY, True),
+    "moving": (((0.0, sal.WALK_DRIVE),), DRY, False),
+    "floating": (((0.0, 0.0),), FLOAT, True),
+    "swimming": (((0.0, SWIM_DRIVE),), FLOAT, False),
+    "ramp": (RAMP, POOL, False),
+}
 
 
 @pytest.fixture(scope="module")
@@ -46,22 +46,31 @@ def plant():
 
 @pytest.fixture(scope="module")
 def runs(plant):
+    """One compiled program for every case: the drive per step, the water and the
+    initial phases are its (vmapped) arguments."""
     links = media.links_from_model(plant.mj_model)
-    n = plant.steps(SECONDS)
-    amp = jnp.asarray([s * R_MOVE for s, _ in CASES.values()], jnp.float32)
-    water = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]), *[w for _, w in CASES.values()])
+    n, n_warm = plant.steps(SECONDS), plant.steps(WARMUP)
+    t = np.arange(n) * plant.T
+    levels = jnp.asarray([np.interp(t, *zip(*cmd)) for cmd, _, _ in CASES.values()], jnp.float32)
+    water = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]), *[w for _, w, _ in CASES.values()])
+    gait = ROBOT.gait("walk")
+    phi0 = jnp.asarray([np.zeros(N) if rest else gait.init.phi for _, _, rest in CASES.values()], jnp.float32)
+    params = jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), gait.params)
+    kick = CPGState(*(jnp.zeros((n, N)) for _ in range(5)))
 
     @jax.jit
-    def run(amp, water):
-        def one(R, w):
-            s = CPGState(jnp.asarray(PHASE, jnp.float32), R, jnp.zeros(N), jnp.zeros(N), jnp.zeros(N))
-            d0 = sim.initial_data(plant, network.output(s))
-            _, d, out = sim.rollout(plant, _params(R), s, d0, n, remat=False, medium=media.Medium(w, links))
+    def run(levels, water, phi0):
+        def one(level, w, phi):
+            s = CPGState(phi, jnp.zeros(N), jnp.zeros(N), jnp.zeros(N), jnp.zeros(N))
+            s = sim.warm_up(params, s, plant.T, n_warm, level[0])
+            d0 = sim.initial_data(plant, network.output(s), phi0=s.phi)
+            events = sim.Events(kick, jnp.zeros((n, 6)), level)
+            _, d, out = sim.rollout(plant, params, s, d0, n, events, remat=False, medium=media.Medium(w, links))
             return d0.qpos, out, d.qvel
 
-        return jax.vmap(one)(amp, water)
+        return jax.vmap(one)(levels, water, phi0)
 
-    q0, out, qvel = jax.tree.map(np.asarray, run(amp, water))
+    q0, out, qvel = jax.tree.map(np.asarray, run(levels, water, phi0))
     return {k: jax.tree.map(lambda a, i=i: a[i], (q0, out, qvel)) for i, k in enumerate(CASES)}
 
 
@@ -120,11 +129,12 @@ def test_at_rest_stays_put_in_mujoco_c(plant, runs):
     assert np.abs(d.qvel).max() < 0.01
 
 
-# Until the tail first touches the floor (0.26 s into this gait). With iterations="1"
-# neither solver converges on the step a contact appears (one step from the same state:
-# qvel 0.55 off the converged solution in C, 0.57 in MJX, 0.03 apart; with 50 iterations
-# they agree to 1e-14), so from there on C and MJX part ways (docs/water.md).
-PARITY_STEPS = 25
+# Until the first new contact: the walk starts on two diagonal feet and drops onto its
+# belly at step 4. With iterations="1" neither solver converges on the step a contact
+# appears (on the earlier gentler gait, one step from the same state: qvel 0.55 off the
+# converged solution in C, 0.57 in MJX, 0.03 apart; with 50 iterations they agree to
+# 1e-14), so from there on C and MJX part ways (docs/water.md, docs/salamander.md).
+PARITY_STEPS = 4
 PARITY_TOL = 1e-4  # qpos (m and rad): float32 MJX vs float64 C
 
 
@@ -135,14 +145,14 @@ def test_mjx_agrees_with_mujoco_c(plant, runs):
     assert _warnings(d) == {}
     assert err.max() < PARITY_TOL, (err.max(), err.max(0).argmax())
     moved = np.abs(qpos[-1] - q0).max()
-    assert moved > 100 * err.max(), (moved, err.max())
+    assert moved > 20 * err.max(), (moved, err.max())
 
 
 def test_moving_on_ground_is_stable(runs):
     _, out, qvel = runs["moving"]
-    assert np.all(np.isfinite(out.qpos)) and out.up_z.min() > 0.9
+    assert np.all(np.isfinite(out.qpos)) and out.up_z.min() > ROBOT.fall_up_z
     assert np.abs(qvel).max() < 50.0
-    assert out.pos[-1, 2] > 0.03  # still standing on its feet, not through the floor
+    assert out.pos[:, 2].min() > 0.01  # on its feet or belly, not through the floor
 
 
 def test_floats_at_the_surface(plant, runs):
@@ -155,15 +165,50 @@ def test_floats_at_the_surface(plant, runs):
     assert np.abs(qvel).max() < 0.5
 
 
-def test_walks_across_the_pools_edge(runs):
-    _, out, _ = runs["wading"]
-    assert np.all(np.isfinite(out.qpos)) and out.up_z.min() > 0.9
-    head = out.pos[-1]
-    assert head[0] > SHORE_X + 0.1, head  # in the pool
-    # the water lifts it: over the last second the head rides 2 cm higher than on land
-    _, dry, _ = runs["moving"]
-    lift = out.pos[-100:, 2].mean() - dry.pos[-100:, 2].mean()
-    assert lift > 0.02, lift
+def _second_half(plant, out, drive):
+    """The body wave over the run's second half, the speed over its last two thirds,
+    positions averaged over one cycle at ``drive``."""
+    half, third = len(out.theta) // 2, len(out.theta) // 3
+    wave = sal.body_wave(out.qpos[half:][:, plant.qadr[:6]], plant.T)
+    return wave, sal.speed(out.pos[third + 1:], out.heading[third + 1:], plant.T, sal.period(drive))
+
+
+def test_walks_forward_on_a_standing_wave(plant, runs):
+    """Low drive on the ground: the body joints of each girdle bend together (lags near
+    0) and the two girdles against each other (a node between joint_4 and joint_5,
+    lag near pi), and the robot moves forward (measured 0.077 BL/s at d = 2)."""
+    _, out, _ = runs["moving"]
+    wave, speed = _second_half(plant, out, sal.WALK_DRIVE)
+    lags = np.abs(wave["lags"])
+    assert lags[[0, 1, 2, 4]].max() < 0.7 and lags[3] > np.pi / 2, wave["lags"]
+    assert wave["travelling"] < 0.45, wave
+    assert speed > 0.02, speed
+    # the limbs turn round with their phases (0.4 Hz at d = 2): more than one turn
+    limbs = out.qpos[:, plant.qadr[6:]]
+    assert np.all(limbs[-1] - limbs[0] > 2 * np.pi), limbs[-1] - limbs[0]
+
+
+def test_swims_on_a_travelling_wave(plant, runs):
+    """High drive in water: a wave travelling head to tail, every joint lagging the one
+    ahead by about 2 pi / 8 (about one wavelength over the body) and >= 0.3 body
+    lengths per second forward (measured 0.33 at d = 5 over 3 s)."""
+    _, out, _ = runs["swimming"]
+    assert np.all(np.isfinite(out.qpos)) and out.up_z.min() > 0.7
+    wave, speed = _second_half(plant, out, SWIM_DRIVE)
+    assert np.all((wave["lags"] > 0.5) & (wave["lags"] < 1.2)), wave["lags"]
+    assert 0.8 < wave["wavelengths"] < 1.6 and wave["travelling"] > 0.6, wave
+    assert speed >= 0.3, speed
+
+
+def test_drive_ramp_ends_swimming_in_the_pool(plant, runs):
+    _, out, _ = runs["ramp"]
+    assert np.all(np.isfinite(out.qpos)) and out.up_z.min() > ROBOT.fall_up_z  # no fall
+    assert out.pos[-1, 0] > SHORE_X + 0.3, out.pos[-1]  # the head well inside the pool
+    wave, speed = _second_half(plant, out, RAMP[-1][1])
+    assert wave["travelling"] > 0.6 and speed > 0.1, (wave, speed)  # swimming forward
+    limbs = out.qpos[:, plant.qadr[6:]]
+    k = round(RAMP[-1][0] / plant.T)  # limbs stop above d = 3: still after the ramp
+    assert np.abs(limbs[k + 50:] - limbs[k + 50]).max() < 0.5
 
 
 # One servo arm on a free block with one foot: enough to trace the rollout cheaply.

@@ -23,7 +23,15 @@ def add_robot_args(p, seconds_help: str) -> None:
     p.add_argument("--seed", type=int, default=0, help="fixes the starts (default 0)")
     p.add_argument("--warmup", type=finite_float, default=sim.DEFAULT_WARMUP,
                    help=f"CPG-only seconds before the physics starts (default {sim.DEFAULT_WARMUP:g})")
+    add_world(p)
     p.add_argument("--json", action="store_true", help="print one JSON line (the default)")
+
+
+def add_world(p) -> None:
+    from cpgjax import media
+
+    p.add_argument("--world", choices=media.WORLDS, help="floor dry, under water, or with a pool beyond x = 1 m "
+                   "(default: the robot's own; hexapod3 ground, salamander pool)")
 
 
 def _push(text: str):
@@ -77,7 +85,7 @@ def run(args) -> int:
         robot, config, args.seconds, seed=args.seed, objective=args.objective, n_starts=args.starts,
         warmup=args.warmup, pushes=[_push(t) for t in args.push],
         perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb], return_outputs=want,
-        drive=drive,
+        drive=drive, world=args.world,
     )
     if result["diverged"]:
         return _diverged(robot, config, args, result)

@@ -26,7 +26,7 @@ def run(args) -> int:
     from cpgjax import sim
 
     robot, config = load_robot_source(args)
-    value, g = sim.grad(robot, config, args.seconds, seed=args.seed, objective=args.objective,
+    value, g = sim.grad(robot, config, args.seconds, seed=args.seed, objective=args.objective, world=args.world,
                         n_starts=args.starts, warmup=args.warmup)
     grads = {k: np.asarray(getattr(g, k), float).tolist() for k in FIELDS}
     finite = all(np.all(np.isfinite(getattr(g, k))) for k in FIELDS)

@@ -21,6 +21,7 @@ def _size(text: str) -> tuple[int, int]:
 
 def add_parser(sub):
     from cpgjax import render, robots, sim
+    from cpgjax.cli.evaluate import add_world
 
     p = sub.add_parser("render", help="render a gait or params file walking in MJX physics to .mp4 or .gif")
     p.add_argument("--robot", default="hexapod3", help=f"registry robot (default hexapod3; {', '.join(robots.ROBOTS)})")
@@ -31,6 +32,7 @@ def add_parser(sub):
                    help=f"CPG-only seconds before the physics starts (default {sim.DEFAULT_WARMUP:g}; 0 starts from rest)")
     p.add_argument("--seed", type=int, default=0, help="fixes the start's phase (default 0)")
     add_drive(p, "the physics run, after the warm-up")
+    add_world(p)
     p.add_argument("--fps", type=positive_float, default=render.DEFAULT_FPS,
                    help=f"frames per second, rounded to whole CPG steps (default {render.DEFAULT_FPS:g})")
     p.add_argument("--size", type=_size, default=render.DEFAULT_SIZE, metavar="WxH",
@@ -49,5 +51,6 @@ def run(args) -> int:
     drive = parse_drive(args)
     robot, config = load_robot_source(args)
     render.render_config(robot, config, args.seconds, args.out, warmup=args.warmup, seed=args.seed,
-                         fps=args.fps, width=args.size[0], height=args.size[1], drive=drive)
+                         fps=args.fps, width=args.size[0], height=args.size[1], drive=drive,
+                         world=args.world)
     return 0

@@ -192,6 +192,10 @@ def robot_servos(robot, joints: Sequence[str], mounting: dict[str, Mounting] | N
     """
     from cpgjax import robots
 
+    for jm in robot.joints:
+        if not jm.single:
+            raise ExportError(f"robot '{robot.name}': actuator '{jm.actuator}' is driven by {jm.describe()}; the firmware "
+                              "drives each servo from one oscillator's output (export supports one-oscillator maps only)")
     actuators = [jm.actuator for jm in robot.joints]
     mounting = mounting or {}
     ranges = robots.resolve_robot(robot)

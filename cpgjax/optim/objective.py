@@ -114,7 +114,7 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
 
 # Options a job's [options] table may pass to cpgjax.sim.make_objective.
 SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool, "unroll": int,
-               "pushes": list}
+               "pushes": list, "world": str}
 PUSH_KEYS = ("time", "duration", "force")
 
 
@@ -159,6 +159,8 @@ def _blame(err: InputError) -> str:
         return "robot"
     if msg.startswith("push"):
         return "options.pushes"
+    if msg.startswith("unknown world"):
+        return "options.world"
     for option in SIM_OPTIONS:
         if option in msg:
             return f"options.{option}"
@@ -198,11 +200,13 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
     warmup = kwargs.get("warmup", sim.DEFAULT_WARMUP)
     pushes = kwargs.get("pushes", ())
+    world = kwargs.get("world")
 
     def evaluate(config: CPGConfig) -> dict:
         # The same protocol as fn (same starts, warm-up, seed, pushes), plus the torso's path.
         res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective,
-                           n_starts=n_starts, warmup=warmup, pushes=pushes, return_outputs=True)
+                           n_starts=n_starts, warmup=warmup, pushes=pushes, return_outputs=True,
+                           world=world)
         pos = res.pop("outputs").pos
         return {**res, "value": res["objective"], "xy": np.asarray(pos[0, :, :2])}
 
