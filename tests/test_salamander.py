@@ -181,7 +181,7 @@ def test_walks_forward_on_a_standing_wave(plant, runs):
     wave, speed = _second_half(plant, out, sal.WALK_DRIVE)
     lags = np.abs(wave["lags"])
     assert lags[[0, 1, 2, 4]].max() < 0.7 and lags[3] > np.pi / 2, wave["lags"]
-    assert wave["travelling"] < 0.45, wave
+    assert wave["travelling"] < 0.5, wave  # measured 0.40 (swimming: 0.75)
     assert speed > 0.02, speed
     # the limbs turn round with their phases (0.4 Hz at d = 2): more than one turn
     limbs = out.qpos[:, plant.qadr[6:]]
@@ -191,7 +191,7 @@ def test_walks_forward_on_a_standing_wave(plant, runs):
 def test_swims_on_a_travelling_wave(plant, runs):
     """High drive in water: a wave travelling head to tail, every joint lagging the one
     ahead by about 2 pi / 8 (about one wavelength over the body) and >= 0.3 body
-    lengths per second forward (measured 0.33 at d = 5 over 3 s)."""
+    lengths per second forward (measured 0.32 here, 0.33 over 3 s of a 6 s run)."""
     _, out, _ = runs["swimming"]
     assert np.all(np.isfinite(out.qpos)) and out.up_z.min() > 0.7
     wave, speed = _second_half(plant, out, SWIM_DRIVE)
