@@ -6,7 +6,8 @@ in deep water (d > 3), and the drive ramp in the standard pool world.
                                     [--figure docs/img/salamander_drive.png] [--no-record]
 
 Part 1 runs every drive in one compiled program (cpgjax.salamander.rollouts, one start
-each), measuring over the last half of the run (the robot has settled: risen to the
+each): the body wave over the run's last half, the speed over its last two thirds with
+the head's position averaged over one cycle (the robot has settled: risen to the
 surface in water). Part 2 is ``cpgjax evaluate --robot salamander --gait walk --drive
 "0=2,R0=2,R1=4"`` in the pool world: it walks on the ground from x = 0.5 m, crosses the
 pool's edge at x = 1 m and swims. Appends one record to benchmarks/results.json and
@@ -41,13 +42,13 @@ def sweep(seconds: float, warmup: float) -> list[dict]:
     out = sal.rollouts(np.repeat(np.asarray(drives)[:, None], n, 1), sal.stack_waters(waters), seconds, warmup)
     wall = time.perf_counter() - t0
     rows = []
-    half = n // 2
+    half, third = n // 2, n // 3
     for k, d in enumerate(drives):
         q = out.qpos[k, half:][:, plant.qadr[:6]]
         wave = sal.body_wave(q, plant.T)
         rows.append({
             "drive": d, "world": "ground" if d <= 3 else "water",
-            "speed_bl_s": sal.speed(out.pos[k, half:], out.heading[k, half:], plant.T),
+            "speed_bl_s": sal.speed(out.pos[k, third:], out.heading[k, third:], plant.T, sal.period(d)),
             "freq_hz": wave["freq_hz"], "lags_rad": [round(float(v), 4) for v in wave["lags"]],
             "wavelengths": wave["wavelengths"], "travelling": wave["travelling"],
             "min_up_z": float(out.up_z[k].min()), "mean_power_w": float(out.power[k, half:].mean()),
@@ -72,7 +73,7 @@ def ramp(seconds: float) -> dict:
         "drive": str(cmd), "seconds": seconds, "world": "pool", "shore_x_m": 1.0,
         "head_x_start_m": float(x[0]), "head_x_end_m": float(x[-1]),
         "t_head_in_water_s": float(np.argmax(x > 1.0) * plant.T) if np.any(x > 1.0) else None,
-        "final_speed_bl_s": sal.speed(out.pos[0, tail:], out.heading[0, tail:], plant.T),
+        "final_speed_bl_s": sal.speed(out.pos[0, tail:], out.heading[0, tail:], plant.T, sal.period(4.0)),
         "final_travelling": wave["travelling"], "final_freq_hz": wave["freq_hz"],
         "fell": res["fell"], "min_up_z": float(out.up_z[0].min()),
         "x": x[::10].round(4).tolist(),

@@ -32,7 +32,7 @@ from cpgjax.robots import JointMap, Robot
 BODY_JOINTS = 6  # actuated yaw joints, head to tail
 LIMBS = ("limb_lf", "limb_rf", "limb_lh", "limb_rh")  # oscillator = actuator name
 WALK_DRIVE = 2.0  # Ijspeert's walking range is 1 <= d <= 3
-SWIM_DRIVE = 4.0  # swimming: 3 < d <= 5 (limbs off)
+SWIM_DRIVE = 5.0  # swimming: 3 < d <= 5 (limbs off); the top of the range: 0.32 BL/s (4.5: 0.29, 4.0: 0.25)
 GAIT_DRIVES = {"walk": WALK_DRIVE, "swim": SWIM_DRIVE}
 LENGTH = 0.85  # m, head to tail tip (the MJCF's, published)
 
@@ -45,7 +45,7 @@ JOINTS = tuple(_body(k) for k in range(BODY_JOINTS)) + tuple(JointMap(limb, limb
 
 
 def gait(name: str) -> CPGConfig:
-    """The drive-map network at the gait's drive (``walk`` 2, ``swim`` 4): one params set
+    """The drive-map network at the gait's drive (``walk`` 2, ``swim`` 5): one params set
     for every drive, so ``--drive`` ramps from one gait into the other."""
     return networks.salamander_drive(default=GAIT_DRIVES[name]).replace(name=f"salamander_{name}")
 

@@ -28,7 +28,7 @@ FLOAT = media.Water(surface_z=media.DEEP)  # the "water" world: deeper than the 
 SHORE_X = 0.0  # the ramp's pool: the head and front half start in the water, the tail on land
 POOL = media.Water(surface_z=0.12, shore_x=SHORE_X)
 RAMP = ((0.0, 2.0), (1.0, 2.0), (2.0, 4.0))  # (t s, drive): walk, then swim
-SWIM_DRIVE = 5.0  # high drive (Ijspeert's top of the swimming range)
+SWIM_DRIVE = sal.SWIM_DRIVE  # high drive: the top of the swimming range, 5
 # case: (drive command as breakpoints, water, start from rest (all phases 0: legs down))
 CASES = {
     "rest": (((0.0, 0.0),), DRY, True),

@@ -149,3 +149,14 @@ def test_cli_world_argument(capsys):
         cli.main(["evaluate", "--robot", "salamander", "--gait", "walk", "--seconds", "1", "--world", "lava"])
     assert exit_.value.code == 2
     assert "--world: invalid choice: 'lava'" in capsys.readouterr().err
+
+
+def test_swim_job_file_spans_the_whole_network():
+    from pathlib import Path
+
+    job = jobs.load(Path(__file__).resolve().parents[1] / "optimize" / "salamander-swim.toml")
+    start, space, objective = jobs.build(job)
+    assert start.name == "salamander_swim" and job.options["world"] == "water"
+    n_phi = 20 * 19
+    assert space.dim == n_phi + 16 + 1, space.dim
+    assert objective.differentiable and objective.steps_per_eval == 4 * 300 * 2
