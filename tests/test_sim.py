@@ -228,7 +228,7 @@ def test_gradients_need_one_solver_iteration():
 
 
 def test_unknown_robot_objective_and_bad_seconds():
-    with pytest.raises(InputError, match=r"unknown robot 'hexapod9' \(choose from hexapod3\)"):
+    with pytest.raises(InputError, match=r"unknown robot 'hexapod9' \(choose from hexapod3\b"):
         robots.get_robot("hexapod9")
     with pytest.raises(InputError, match=r"unknown objective 'sideways'"):
         sim.make_objective(ROBOT, 1.0, "sideways")
