@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from cpgjax import networks
+from cpgjax.errors import InputError
 from cpgjax.params import CPGConfig
 from cpgjax.robots import JointMap, Robot
 
@@ -108,7 +109,7 @@ def speed(pos, heading, T: float, period: float | None = None) -> float:
     if period is not None:
         k = max(1, round(period / T))
         if k >= len(ahead):
-            raise ValueError(f"speed over {len(ahead)} samples cannot average over a cycle of {k}")
+            raise InputError(f"speed over {len(ahead)} samples cannot average over a cycle of {k} samples")
         ahead = np.convolve(ahead, np.ones(k) / k, mode="valid")
     return float((ahead[-1] - ahead[0]) / ((len(ahead) - 1) * T) / LENGTH)
 

@@ -300,7 +300,7 @@ def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):
 def test_cli_errors_are_one_line_exit_2(tmp_path):
     r = _cli("evaluate", "--robot", "nope", "--gait", "forward", "--seconds", "1")
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines()[-1] == "cpgjax evaluate: error: unknown robot 'nope' (choose from hexapod3)"
+    assert r.stderr.strip().splitlines()[-1] == f"cpgjax evaluate: error: unknown robot 'nope' (choose from {', '.join(robots.ROBOTS)})"
     r = _cli("grad", "--gait", "forward", "--seconds", "1.004")
     assert r.returncode == 2
     assert "seconds = 1.004 s is not a whole number of CPG steps (T = 0.01 s)" in r.stderr
