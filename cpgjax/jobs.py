@@ -535,7 +535,10 @@ def start_config(job: Job) -> CPGConfig:
 def _start_file(job: Job) -> CPGConfig:
     from cpgjax import robots
 
-    robot = robots.ROBOTS.get(job.robot)
+    try:
+        robot = robots.get_robot(job.robot)
+    except InputError:  # robot "cpg", or a typo the objective reports
+        robot = None
     if robot is not None and job.start in robot.gaits:
         return robot.gait(job.start)
     if job.start in gaits.BUILTIN:

@@ -28,6 +28,7 @@ class FakeRobot:
     name: str
     oscillators: tuple = ("middle", "left", "right")
     mjcf_exists: bool = True
+    gaits: tuple = ()  # as cpgjax.robots.Robot: a job's start may name one
 
     def check_config(self, config):
         if tuple(config.joints) != self.oscillators:
