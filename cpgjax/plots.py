@@ -12,6 +12,8 @@ from cpgjax._io import atomic_write_bytes, atomic_write_text
 from cpgjax.network import Trajectory
 from cpgjax.params import CPGConfig
 
+LEGEND_COLUMNS = 6  # a 20-oscillator network (the salamander) wraps its legend instead of widening the figure
+
 
 def joint_csv(joints: Sequence[str], traj: Trajectory) -> str:
     """CSV text: ``t`` in s, then one column per joint in degrees."""
@@ -54,7 +56,7 @@ def plot_cpg(path: str | Path, config: CPGConfig, traj: Trajectory, events: Sequ
     for i, name in enumerate(config.joints):
         ax1.plot(traj.t, np.degrees(traj.theta[:, i]), label=name)
     ax1.set_ylabel("joint angle θ (deg)")
-    ax1.legend(loc="upper right", ncol=len(config.joints))
+    ax1.legend(loc="upper right", ncol=min(len(config.joints), LEGEND_COLUMNS))
     title = config.name or "CPG"
     ax1.set_title(f"{title}: CPG output")
     s = traj.state
@@ -81,7 +83,7 @@ def _plot_model(path, config: CPGConfig, traj: Trajectory, events, focus: int) -
     for i, name in enumerate(config.joints):
         ax1.plot(traj.t, traj.theta[:, i], label=name)
     ax1.set_ylabel(f"output ({config.model})")
-    ax1.legend(loc="upper right", ncol=len(config.joints))
+    ax1.legend(loc="upper right", ncol=min(len(config.joints), LEGEND_COLUMNS))
     ax1.set_title(f"{config.name or 'CPG'}: {config.model} model output")
     name = config.joints[focus]
     for field, values in zip(traj.state._fields, traj.state):
@@ -113,7 +115,7 @@ def plot_run(path: str | Path, run) -> None:
         ax.plot(run.t, np.degrees(run.theta[:, i]), label=name)
     ax.set_ylabel("joint angle (deg)")
     ax.set_xlabel("time (s)")
-    ax.legend(loc="upper right", ncol=len(run.joints))
+    ax.legend(loc="upper right", ncol=min(len(run.joints), LEGEND_COLUMNS))
     ax.set_title(f"{run.name or 'run'}: joint traces")
     ax = axes["phase"]
     ref = run.phase[:, 0]
@@ -124,7 +126,7 @@ def plot_run(path: str | Path, run) -> None:
     ax.set_ylabel("phase difference (rad)")
     ax.set_xlabel("time (s)")
     if len(run.joints) > 1:  # a lone oscillator has no phase differences to label
-        ax.legend(loc="upper right", ncol=len(run.joints) - 1)
+        ax.legend(loc="upper right", ncol=min(len(run.joints) - 1, LEGEND_COLUMNS))
     if "drive" in axes:
         ax = axes["drive"]
         ax.plot(run.t, drive, color="k")
