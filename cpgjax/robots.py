@@ -129,6 +129,13 @@ class Robot:
         oscillator, in map order.
       world: the world it runs in unless told otherwise (:data:`cpgjax.media.WORLDS`:
         ``ground``, ``water``, ``pool``).
+      feet: geom names of the feet, which ``contact`` feedback reads (cpgjax.feedback).
+      imu: site name of the IMU, which ``imu`` feedback reads (roll, pitch); None: none.
+      light_sensors: site names of light sensors (``light`` feedback; each looks along
+        its site's x axis).
+      light: site name of the light source those sensors see; None: no light.
+      light_distance: m, the distance at which a sensor facing the light reads 1/2
+        (intensity falls off as 1 / (1 + (d / light_distance)^2)).
     """
 
     name: str
@@ -141,6 +148,11 @@ class Robot:
     description: str = ""
     network: tuple[str, ...] = ()
     world: str = "ground"
+    feet: tuple[str, ...] = ()
+    imu: str | None = None
+    light_sensors: tuple[str, ...] = ()
+    light: str | None = None
+    light_distance: float = 1.0
 
     def __post_init__(self):
         if not self.network and not all(isinstance(j.oscillator, str) for j in self.joints):
@@ -171,15 +183,47 @@ class Robot:
         actuator and only couple (the seed's "additional oscillators")."""
         return tuple(config.joints[len(self.oscillators):])
 
+    def feedback_names(self, sensor: str) -> tuple[str, ...]:
+        """What a feedback spec's ``source`` may name for ``sensor`` on this robot."""
+        from cpgjax import feedback
+
+        if sensor == "contact":
+            return self.feet
+        if sensor == "joint":
+            return self.oscillators
+        if sensor == "imu":
+            return feedback.IMU_AXES if self.imu else ()
+        if sensor == "light":
+            return self.light_sensors if self.light else ()
+        return ()
+
+    def check_feedback(self, config: CPGConfig) -> None:
+        """Every feedback source names something this robot has (before any compile)."""
+        fb = getattr(config.params, "feedback", None)
+        for spec in () if fb is None else fb.specs:
+            have = self.feedback_names(spec.sensor)
+            for name, _ in spec.sources():
+                if name not in have:
+                    what = f"choose from {', '.join(have)}" if have else f"the robot has no {spec.sensor} sensors"
+                    raise InputError(f"feedback '{spec.name}': robot '{self.name}' has no {spec.sensor} source '{name}' ({what})")
+
+    def _check_phase_maps(self, config: CPGConfig) -> None:
+        """Joints that turn with a phase need a model that has one."""
+        from cpgjax.network import has_phase
+        from cpgjax.oscillators import MODELS
+
+        model = getattr(config, "model", "phase")
+        if any(j.source == "phase" for j in self.joints) and not has_phase(MODELS[model]):
+            raise InputError(f"robot '{self.name}' turns joints with the oscillators' phases; model '{model}' has none")
+
     def check_config(self, config: CPGConfig) -> None:
         """A params file must name this robot's oscillators first, in this order; any
-        oscillators after them are hidden (they couple, drive no actuator). The MJX
-        rollout runs the phase model only, for now."""
-        model = getattr(config, "model", "phase")
-        if model != "phase":
-            raise InputError(f"params file is for model '{model}': the robot simulation runs the phase model only")
+        oscillators after them are hidden (they couple, drive no actuator). Any model of
+        :data:`cpgjax.oscillators.MODELS` may drive: its outputs are the set-points, rad."""
         joints, mine = tuple(config.joints), self.oscillators
         if joints[: len(mine)] == mine:
+            self._check_phase_maps(config)
+            self.check_feedback(config)
             return
         early = [j for j in joints[: len(mine)] if j not in mine]  # hidden ones placed among the robot's
         missing = [j for j in mine if j not in joints]
@@ -207,6 +251,8 @@ HEXAPOD3 = Robot(
     gaits=gaits.BUILTIN,
     gait_fn=gaits.hexapod_gait,
     description="the seed's 3-servo micro hexapod (Thingiverse thing:5156), SG90-class servos",
+    feet=("foot_lf", "foot_lb", "foot_rf", "foot_rb", "foot_ml", "foot_mr"),
+    imu="imu",
 )
 
 ROBOTS: dict[str, Robot] = {HEXAPOD3.name: HEXAPOD3}
@@ -288,5 +334,7 @@ def resolve_robot(robot: Robot) -> tuple[Resolved, ...]:
     return tuple(resolve(m, jm, robot.mjcf) for jm in robot.joints)
 
 
-# Robots defined in modules of their own register themselves in ROBOTS on import.
-from cpgjax import salamander  # noqa: E402, F401
+# Robots defined in modules of their own, which add themselves to ROBOTS: imported
+# last, as they build on the classes above (and may be imported first themselves).
+from cpgjax import fish3 as _fish3  # noqa: E402, F401
+from cpgjax import salamander as _salamander  # noqa: E402, F401

@@ -43,7 +43,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from cpgjax import drive as drive_mod
-from cpgjax import network, objectives, robots
+from cpgjax import network, objectives, robots, sensors
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
@@ -249,14 +249,19 @@ def load_plant(robot: Robot, T: float = DEFAULT_T) -> Plant:
 
 @functools.lru_cache(maxsize=16)
 def world_medium(plant: Plant, world: str | None = None):
-    """The :class:`cpgjax.media.Medium` of a named world (default the robot's own,
-    ``Robot.world``) for this plant's links; None for dry ground."""
+    """The :class:`cpgjax.media.Medium` of a named world (:data:`cpgjax.media.WORLDS`)
+    for this plant's links; None for dry ground. Without a name, the robot's own: a
+    swimmer's ``water`` (:mod:`cpgjax.fish3`), else its ``world``."""
     from cpgjax import media
 
-    name = plant.robot.world if world is None else world
-    if name not in media.WORLDS:
-        raise InputError(f"unknown world '{name}' (choose from {', '.join(media.WORLDS)})")
-    return media.world(name, media.links_from_model(plant.mj_model))
+    if world is None:
+        water = getattr(plant.robot, "water", None)
+        if water is not None:
+            return media.Medium(water, media.links_from_model(plant.mj_model))
+        world = plant.robot.world
+    if world not in media.WORLDS:
+        raise InputError(f"unknown world '{world}' (choose from {', '.join(media.WORLDS)})")
+    return media.world(world, media.links_from_model(plant.mj_model))
 
 
 def check_differentiable(plant: Plant) -> None:
@@ -374,7 +379,8 @@ def rollout(
 ):
     """Run CPG and physics together for ``n_steps`` CPG steps.
 
-    Each step: add the event kick to the CPG state, take one Euler CPG step (the
+    Each step: add the event kick to the CPG state, read the sensors of any feedback
+    terms (``params.feedback``, :mod:`cpgjax.feedback`), take one Euler CPG step (the
     seed's order: the set-point sent is the updated state's output), map it to the
     actuators, apply the push, run ``plant.substeps`` physics steps.
 
@@ -424,6 +430,9 @@ def rollout(
             d, p = dry(d.replace(xfrc_applied=base + media.xfrc(medium, model, d)), _)
             return d.replace(xfrc_applied=base), p
 
+    fb = getattr(params, "feedback", None)
+    read = None if fb is None else sensors.reader(plant, fb.specs)
+
     def body(carry, xs):
         state, d = carry
         level = None
@@ -431,16 +440,19 @@ def rollout(
             kick, push, level = xs
             state = jax.tree.map(jnp.add, state, kick)
             d = d.replace(xfrc_applied=d.xfrc_applied.at[plant.torso].set(push))
-        state = network.step(params, state, T, drive=level)
-        theta = network.output(state)
-        ctrl = controls(plant, theta, state.phi)
+        # Closed loop: the sensors read the data the last substep left (one CPG step
+        # of latency, as a board reading its sensors before the update has).
+        readings = None if read is None else read(model, d)
+        state = network.step(params, state, T, drive=level, readings=readings)
+        theta, phase = network.output(state), network.phase(state)
+        ctrl = controls(plant, theta, phase)
         d = d.replace(ctrl=ctrl)
         d, p = jax.lax.scan(physics, d, None, length=plant.substeps, unroll=unroll > 1)
         pos, heading, up_z = _pose(plant, d.qpos)
         feet = plant.foot_geoms
         # geom_xpos is from the last substep's kinematics, one substep behind qpos.
         touch = d.geom_xpos[feet, 2] - model.geom_size[feet, 0] < 0.0
-        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, state.phi, touch, d.qpos)
+        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, phase, touch, d.qpos)
 
     if remat:
         body = jax.checkpoint(body)
@@ -500,20 +512,27 @@ def phase_shifts(seed: int, n_starts: int, dtype=jnp.float32):
     return (jnp.arange(n_starts, dtype=dtype) + u) * (2 * jnp.pi / n_starts)
 
 
+def default_medium(plant: Plant):
+    """The medium the robot lives in (:func:`world_medium` without a name)."""
+    return world_medium(plant)
+
+
 def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps: int, n_warm: int,
                events: Events | None = None, model=None, **rollout_kw) -> SimOut:
     """The evaluation protocol's rollouts, one per phase shift; SimOut leaves get a
-    leading axis of len(shifts)."""
+    leading axis of len(shifts). They run in the robot's medium
+    (:func:`default_medium`) unless ``rollout_kw`` names one."""
 
     warm = warm_up(params, init, plant.T, n_warm, None if events is None or events.drive is None else events.drive[0])
+    rollout_kw.setdefault("medium", default_medium(plant))
 
     def one(shift):
         state = warm
         # Re-reference the phases so the first oscillator starts at ``shift``: where in
         # its cycle a start begins then does not depend on omega through the warm-up
         # (which would add a spurious, noisy term to d objective / d omega).
-        state = state._replace(phi=state.phi - state.phi[0] + shift)
-        data = initial_data(plant, network.output(state), model, phi0=state.phi)
+        state = network.shift(state, shift)
+        data = initial_data(plant, network.output(state), model, phi0=network.phase(state))
         return rollout(plant, params, state, data, n_steps, events, model, **rollout_kw)[2]
 
     return jax.vmap(one)(shifts)
@@ -555,17 +574,18 @@ class Push(NamedTuple):
 
 def build_events(plant: Plant, n_steps: int, pushes: Sequence[Push] = (),
                  perturbations: Sequence[network.Perturbation] = (), *, n_osc: int | None = None,
-                 drive: np.ndarray | None = None) -> Events | None:
+                 drive: np.ndarray | None = None, state_type: type = CPGState) -> Events | None:
     """Host-side: pushes, CPG state perturbations and the drive of each step (``drive``,
     (n_steps,), from :func:`cpgjax.network.drive_steps`) as :class:`Events` arrays (None
     if there are none, which keeps the rollout's compiled program the event-free one).
-    ``n_osc``: oscillators in the network (default one per actuator)."""
+    ``n_osc``: oscillators in the network (default one per actuator); ``state_type``:
+    the model's State, whose fields perturbations name."""
     if not pushes and not perturbations and drive is None:
         return None
     n = len(plant.robot.oscillators) if n_osc is None else n_osc
     _, sched = network.build_schedule(
         CPGParams(*(np.zeros(s) for s in [(n,), (n, n), (n, n), (n,), (n,), (), ()])),
-        n, plant.T, n_steps, (), perturbations)
+        n, plant.T, n_steps, (), perturbations, state_type=state_type)
     push = np.zeros((n_steps, 6))
     for p in pushes:
         force = np.asarray(p.force, float)
@@ -648,11 +668,12 @@ def make_objective(
     if k0 >= n_steps:
         raise InputError(f"score_from = {score_from:g} s leaves nothing of the {seconds:g} s rollout to score")
     init = default_init(robot, objective) if init is None else init
-    init = CPGState(*(jnp.asarray(a, dtype) for a in init))
+    init = type(init)(*(jnp.asarray(a, dtype) for a in init))  # the model's State
+    network.check_starts(network.model_of(init), n_starts)
     shifts = phase_shifts(seed, n_starts, dtype)
     pick = objectives.OBJECTIVES[objective]
     levels = None if drive is None else drive_mod.per_step(drive, n_steps, T)
-    events = _as_events(build_events(plant, n_steps, pushes, n_osc=len(init.phi), drive=levels), dtype)
+    events = _as_events(build_events(plant, n_steps, pushes, n_osc=len(init[0]), drive=levels, state_type=type(init)), dtype)
     medium = world_medium(plant, world)
 
     def with_shifts(params: CPGParams, start_shifts):
@@ -666,6 +687,8 @@ def make_objective(
 
     f.physics_steps = n_starts * n_steps * plant.substeps
     f.plant = plant
+    # What with_shifts runs (for callers that want per-start metrics of the same protocol).
+    f.init, f.n_steps, f.n_warm, f.events = init, n_steps, n_warm, events
     # The starts as a traced argument: a jitted caller that passes ``f.shifts`` to
     # ``f.with_shifts`` compiles one program for every seed (``f`` itself bakes them in
     # as constants, so each seed is a new program).
@@ -722,6 +745,7 @@ def evaluate(
     """
     _check_objective(objective)
     robot.check_config(config)
+    network.check_starts(config.model, n_starts)
     plant = load_plant(robot, float(config.T))
     n_steps = plant.steps(seconds)
     if n_steps < 1:
@@ -730,12 +754,11 @@ def evaluate(
         raise InputError(f"n_starts must be >= 1, got {n_starts}")
     n_warm = _whole_steps(warmup, plant.T, "warmup")
     levels = network.drive_steps(config.params, n_steps, plant.T, drive, config.default_drive)
-    events = build_events(plant, n_steps, pushes, perturbations, n_osc=config.n, drive=levels)
+    events = build_events(plant, n_steps, pushes, perturbations, n_osc=config.n, drive=levels, state_type=type(config.init))
     dtype = jnp.float32 if not jax.config.jax_enable_x64 else jnp.float64
     params = _as_params(config.params, dtype)
-    init = CPGState(*(jnp.asarray(a, dtype) for a in config.init))
+    init = type(config.init)(*(jnp.asarray(a, dtype) for a in config.init))
     events = _as_events(events, dtype)
-    world = robot.world if world is None else world
     world_medium(plant, world)  # an unknown world is an InputError before anything compiles
     mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm,
                                     objective, world)
@@ -743,7 +766,8 @@ def evaluate(
     result["fell_fraction"] = result.pop("fell")
     result["fell"] = bool(np.any(np.asarray(per["fell"])))
     result.update(objective_name=objective, physics_steps=int(n_starts * n_steps * plant.substeps),
-                  n_starts=n_starts, seconds=float(seconds), seed=int(seed), world=world)
+                  n_starts=n_starts, seconds=float(seconds), seed=int(seed),
+                  world=world or ("own water" if getattr(robot, "water", None) is not None else robot.world))
     if drive is not None:
         result["drive"] = str(drive)
         result["segments"] = segment_metrics(plant, drive, outs, seconds)
@@ -818,11 +842,12 @@ def to_run(plant: Plant, config: CPGConfig, outputs: SimOut, start: int = 0, dri
     drive command at each sample's time (``drive``, else the config's default)."""
     from cpgjax import runs
 
+    runs.require_phase(config.model)
     pick = jax.tree.map(lambda a: np.asarray(a[start]), outputs)
     n = len(pick.theta)
     t = np.arange(1, n + 1) * plant.T
     levels = None
-    if config.params.drive is not None:
+    if getattr(config.params, "drive", None) is not None:
         levels = (drive or drive_mod.constant_command(config.default_drive)).at(t)
     return runs.Run(
         joints=tuple(config.joints), t=t, theta=pick.theta, phase=pick.phase,

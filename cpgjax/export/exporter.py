@@ -46,10 +46,30 @@ RAM_BUDGET_BYTES = 1024
 # Cycle-cost model for the budget check before anything is built, fitted to the
 # counts benchmarks/firmware.py measures in simavr (avr-gcc 5.4, -Os). The checker
 # reports the measured figure; this is only the gate.
+# The other models (float): fitted to benchmarks/models_firmware.py's three sizes each
+# (hopf 2,915/osc + 1,371/coupling - 763, matsuoka 6,145/osc + 496/coupling - 799,
+# leaky 6,990/osc + 107/coupling - 117, kuramoto 2,520/osc + 2,401/coupling - 360, with
+# 40 per zero coupling) and rounded up, so
+# the gate errs on the side of refusing.
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
+    "hopf": {"base": 0, "per_osc": 3000, "per_zero": 40, "per_edge": 1400},
+    "matsuoka": {"base": 0, "per_osc": 6200, "per_zero": 40, "per_edge": 550},
+    "kuramoto": {"base": 0, "per_osc": 2600, "per_zero": 40, "per_edge": 2450},
+    "leaky": {"base": 0, "per_osc": 7000, "per_zero": 40, "per_edge": 150},
 }
+
+# The models the firmware runs: the phase model (float or fixed point) and, in float,
+# Hopf and Matsuoka (no transcendental function per step: Hopf's coupling cos and sin
+# come from the host), Kuramoto (a sinf per coupling and per output) and leaky
+# integrators (an expf per neuron). Rulkov's map is not exported yet.
+EXPORT_MODELS = ("phase", "hopf", "matsuoka", "kuramoto", "leaky")
+# 4-byte words of state per oscillator in cpg_t before theta (cpg.h), scratch words
+# per oscillator in cpg.c, and the C update's template.
+_STATE_WORDS = {"phase": 5, "hopf": 2, "matsuoka": 4, "kuramoto": 1, "leaky": 2}
+_SCRATCH_WORDS = {"phase": 1, "hopf": 2, "matsuoka": 2, "kuramoto": 1, "leaky": 1}
+_TEMPLATE = {m: f"cpg_{m}.c" for m in EXPORT_MODELS} | {"phase": "cpg_float.c"}
 
 # Flash the tables may take: the BT board leaves 28,672 B for a sketch, and the
 # code, the Arduino core and Serial take about 8 KB of it (sketch_flash_bytes).
@@ -90,27 +110,46 @@ def params_hash(configs: Sequence[CPGConfig]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def estimate_cycles(mode: str, n: int, edges: int) -> int:
-    c = COST[mode]
+def estimate_cycles(mode: str, n: int, edges: int, model: str = "phase") -> int:
+    c = COST[mode if model == "phase" else model]
     return int(c["base"] + c["per_osc"] * n + c["per_edge"] * edges + c["per_zero"] * (n * n - edges))
 
 
-def estimate_ram(n: int) -> int:
+def estimate_ram(n: int, model: str = "phase") -> int:
     """sizeof(cpg_t), the static new-phase scratch and cpg_step's frame (64 B covers
     the measured 54-92 B of -fstack-usage)."""
-    return (24 * n + 1) + 4 * n + 64
+    return 4 * (_STATE_WORDS[model] + 1) * n + 1 + 4 * _SCRATCH_WORDS[model] * n + 64
 
 
-def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int) -> int:
+def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int, model: str = "phase") -> int:
     """Bytes of the gait, init and (fixed point) edge and sine tables."""
+    if model == "hopf":
+        return n_gaits * (4 * (2 * n * n + 2 * n + 1) + 8 * n)
+    if model == "matsuoka":
+        return n_gaits * (4 * (n * n + 5 * n) + 16 * n)
+    if model == "kuramoto":
+        return n_gaits * (4 * (2 * n * n + n) + 4 * n)
+    if model == "leaky":
+        return n_gaits * (4 * (n * n + 6 * n) + 8 * n)
     init = 20 * n
     if mode == "float":
         return n_gaits * (4 * (2 * n * n + 3 * n + 2) + init)
     return n_gaits * (12 * n + 2 * (n + 1) + 8 + init) + 7 * edges + 514
 
 
+def _coupling(config: CPGConfig) -> np.ndarray:
+    """The coupling matrix the C update loops over (zeros skipped)."""
+    p = config.params
+    if config.model == "matsuoka":
+        return np.asarray(p.c, float)
+    if config.model == "leaky":
+        return np.asarray(p.gate, float) * np.asarray(p.w, float)
+    return np.asarray(p.w, float)
+
+
 def _edges(config: CPGConfig) -> int:
-    return int(np.count_nonzero(np.asarray(config.params.w)))
+    """Non-zero couplings."""
+    return int(np.count_nonzero(_coupling(config)))
 
 
 # --------------------------------------------------------------------------- validation
@@ -125,13 +164,17 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
         raise ExportError(f"{len(configs)} gaits: the firmware numbers gaits with uint8_t (at most 255)")
     for c, name in zip(configs, names):
         _c.check_identifier(name, "gait name")
-        if c.model != "phase":
-            raise ExportError(f"gait '{name}' is for model '{c.model}': the firmware runs the phase model only")
+        if c.model not in EXPORT_MODELS:
+            raise ExportError(f"gait '{name}' is for model '{c.model}': the firmware runs models {', '.join(EXPORT_MODELS)} only")
+        if c.model != configs[0].model:
+            raise ExportError(f"gait '{name}' is for model '{c.model}', gait '{names[0]}' for '{configs[0].model}': one firmware runs one model")
     _c.check_unique(list(names), "gait name")
     out = [validate(c, f"gait '{name}'") for c, name in zip(configs, names)]
     for cfg, name in zip(out, names):
-        if not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
+        if cfg.model == "phase" and not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
             raise ExportError(f"gait '{name}': drive maps are not exported yet")
+        if cfg.params.feedback is not None:
+            raise ExportError(f"gait '{name}': feedback terms are not exported yet (the firmware runs open loop)")
     first = out[0]
     for joint in first.joints:
         _c.check_identifier(joint, "joint name")
@@ -144,11 +187,12 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
     if first.n > 255:
         raise ExportError(f"{first.n} oscillators: the firmware indexes them with uint8_t (at most 255)")
     for cfg, name in zip(out, names):
-        for field in ("omega", "w", "phi", "R", "X", "a_r", "a_x"):
+        fields = ("omega", "w", "phi", "R", "X", "a_r", "a_x") if cfg.model == "phase" else cfg.params._fields
+        for field in fields:
             v = np.asarray(getattr(cfg.params, field), float)
             if np.any(np.abs(v) > 3e38):
                 raise ExportError(f"gait '{name}': field '{field}' does not fit a float")
-        for field in ("phi", "r", "dr", "x", "dx"):
+        for field in cfg.init._fields:
             v = np.asarray(getattr(cfg.init, field), float)
             if np.any(np.abs(v) > 3e38):
                 raise ExportError(f"gait '{name}': field 'init.{field}' does not fit a float")
@@ -158,21 +202,22 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
 def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
     n = configs[0].n
     T = configs[0].T
-    cycles = max(estimate_cycles(mode, n, _edges(c)) for c in configs)
+    model = configs[0].model
+    cycles = max(estimate_cycles(mode, n, _edges(c), model) for c in configs)
     budget = int(TIME_BUDGET_FRACTION * T * F_CPU)
-    hint = "" if mode == "fixed" else "; try --fixed-point"
+    hint = "" if mode == "fixed" or model != "phase" else "; try --fixed-point"
     if cycles > budget:
         raise ExportError(
             f"network of {n} oscillators with {max(_edges(c) for c in configs)} couplings needs about {cycles} cycles "
             f"per update in {mode} mode, over the budget of {budget} ({TIME_BUDGET_FRACTION:g} of T = {T:g} s at 16 MHz){hint}"
         )
-    flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs))
+    flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs), model)
     if flash > FLASH_BUDGET_BYTES:
         raise ExportError(
             f"{len(configs)} gaits of {n} oscillators need about {flash} B of tables in flash, over the budget of "
             f"{FLASH_BUDGET_BYTES} B{hint}"
         )
-    ram = estimate_ram(n)
+    ram = estimate_ram(n, model)
     if ram > RAM_BUDGET_BYTES:
         raise ExportError(f"network of {n} oscillators needs about {ram} B of SRAM, over the budget of {RAM_BUDGET_BYTES} B")
     return cycles, ram
@@ -226,6 +271,124 @@ def _float_types() -> str:
 typedef struct {
     float phi[CPG_N], r[CPG_N], dr[CPG_N], x[CPG_N], dx[CPG_N];
 } cpg_init_t;"""
+
+
+def _hopf_types() -> str:
+    return """typedef struct {
+    float mu[CPG_N];          /* squared amplitude of the limit cycle, rad^2 */
+    float omega[CPG_N];       /* angular frequency, rad/s */
+    float gamma;              /* convergence rate to the limit cycle, 1/(rad^2 s) */
+    float wc[CPG_N][CPG_N];   /* w_ij cos(phi_ij), 1/s */
+    float ws[CPG_N][CPG_N];   /* w_ij sin(phi_ij), 1/s */
+} cpg_gait_t;
+
+typedef struct {
+    float x[CPG_N], y[CPG_N];
+} cpg_init_t;"""
+
+
+def _hopf_data(configs, names, sources) -> str:
+    f = _c.float32
+    gaits, inits = [], []
+    for cfg, name, src in zip(configs, names, sources):
+        p, s = cfg.params, cfg.init
+        w, phi = np.asarray(p.w, float), np.asarray(p.phi, float)
+        gaits.append(
+            f"    /* {_c.comment(f'CPG_GAIT_{name.upper()}: {src}; hopf, gamma = {float(p.gamma):g}')} */\n    {{\n"
+            f"        {_c.array(p.mu, f)},\n"
+            f"        {_c.array(p.omega, f)},\n"
+            f"        {f(p.gamma)},\n"
+            f"        {_c.matrix(w * np.cos(phi), f, '            ')},\n"
+            f"        {_c.matrix(w * np.sin(phi), f, '            ')}\n    }}"
+        )
+        inits.append(f"    /* CPG_GAIT_{name.upper()} */\n    {{ {_c.array(s.x, f)}, {_c.array(s.y, f)} }}")
+    return (
+        "static const cpg_gait_t cpg_gaits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(gaits) + "\n};\n\n"
+        "static const cpg_init_t cpg_inits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(inits) + "\n};"
+    )
+
+
+def _matsuoka_types() -> str:
+    return """typedef struct {
+    float tau[CPG_N];         /* membrane time constant, s */
+    float tau_a[CPG_N];       /* adaptation time constant, s */
+    float beta[CPG_N];        /* adaptation gain */
+    float w_inh[CPG_N];       /* mutual inhibition of the two neurons */
+    float s[CPG_N];           /* tonic drive */
+    float c[CPG_N][CPG_N];    /* coupling of oscillator j's neuron k into i's */
+} cpg_gait_t;
+
+typedef struct {
+    float u1[CPG_N], u2[CPG_N], v1[CPG_N], v2[CPG_N];
+} cpg_init_t;"""
+
+
+def _matsuoka_data(configs, names, sources) -> str:
+    f = _c.float32
+    gaits, inits = [], []
+    for cfg, name, src in zip(configs, names, sources):
+        p, s = cfg.params, cfg.init
+        rows = ",\n".join(f"        {_c.array(getattr(p, k), f)}" for k in ("tau", "tau_a", "beta", "w_inh", "s"))
+        gaits.append(f"    /* {_c.comment(f'CPG_GAIT_{name.upper()}: {src}; matsuoka')} */\n    {{\n{rows},\n"
+                     f"        {_c.matrix(p.c, f, '            ')}\n    }}")
+        inits.append(f"    /* CPG_GAIT_{name.upper()} */\n    {{ " + ", ".join(_c.array(getattr(s, k), f) for k in s._fields) + " }")
+    return (
+        "static const cpg_gait_t cpg_gaits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(gaits) + "\n};\n\n"
+        "static const cpg_init_t cpg_inits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(inits) + "\n};"
+    )
+
+
+def _kuramoto_types() -> str:
+    return """typedef struct {
+    float omega[CPG_N];       /* natural frequency, rad/s */
+    float w[CPG_N][CPG_N];    /* coupling K_ij, 1/s */
+    float phi[CPG_N][CPG_N];  /* phase bias, rad */
+} cpg_gait_t;
+
+typedef struct {
+    float phi[CPG_N];
+} cpg_init_t;"""
+
+
+def _leaky_types() -> str:
+    return """typedef struct {
+    float tau[CPG_N];         /* membrane time constant, s */
+    float tau_a[CPG_N];       /* adaptation time constant, s */
+    float b[CPG_N];           /* adaptation gain */
+    float I[CPG_N];           /* input current */
+    float theta[CPG_N];       /* synaptic threshold */
+    float k[CPG_N];           /* sigmoid slope */
+    float gw[CPG_N][CPG_N];   /* gate_ij * w_ij: the synapse from j to i as gated */
+} cpg_gait_t;
+
+typedef struct {
+    float v[CPG_N], a[CPG_N];
+} cpg_init_t;"""
+
+
+def _model_data(configs, names, sources) -> str:
+    """Gait and init tables of a float model: each gait's vectors, scalars and matrices in
+    the order of its cpg_gait_t (``_MODEL_TABLE``), each init's State fields."""
+    f = _c.float32
+    model = configs[0].model
+    gaits, inits = [], []
+    for cfg, name, src in zip(configs, names, sources):
+        p, s = cfg.params, cfg.init
+        items = []
+        for field in _MODEL_TABLE[model]:
+            v = _coupling(cfg) if field == "gw" else np.asarray(getattr(p, field), float)
+            items.append(_c.matrix(v, f, "            ") if v.ndim == 2 else _c.array(v, f) if v.ndim else f(v))
+        body = ",\n".join(f"        {x}" for x in items)
+        gaits.append(f"    /* {_c.comment(f'CPG_GAIT_{name.upper()}: {src}; {model}')} */\n    {{\n{body}\n    }}")
+        inits.append(f"    /* CPG_GAIT_{name.upper()} */\n    {{ " + ", ".join(_c.array(getattr(s, k), f) for k in s._fields) + " }")
+    return (
+        "static const cpg_gait_t cpg_gaits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(gaits) + "\n};\n\n"
+        "static const cpg_init_t cpg_inits[CPG_N_GAITS] CPG_ROM = {\n" + ",\n".join(inits) + "\n};"
+    )
+
+
+_MODEL_TABLE = {"kuramoto": ("omega", "w", "phi"), "leaky": ("tau", "tau_a", "b", "I", "theta", "k", "gw")}
+_MODEL_TYPES = {"kuramoto": _kuramoto_types, "leaky": _leaky_types}
 
 
 def _fixed_types(shift: int, n_edges: int, c_shifts) -> str:
@@ -359,7 +522,13 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
     cfg0 = configs[0]
     n = cfg0.n
     T = cfg0.T
-    if mode == "fixed":
+    if cfg0.model == "hopf":
+        types, data = _hopf_types(), _hopf_data(configs, names, sources)
+    elif cfg0.model == "matsuoka":
+        types, data = _matsuoka_types(), _matsuoka_data(configs, names, sources)
+    elif cfg0.model in _MODEL_TABLE:
+        types, data = _MODEL_TYPES[cfg0.model](), _model_data(configs, names, sources)
+    elif mode == "fixed":
         enc = fixed.encode(configs, names)
         types, data = _fixed_types(enc["shift"], len(enc["edges"]), enc["c_shifts"]), _fixed_data(configs, names, sources, enc)
     else:
@@ -374,6 +543,11 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         format_version=HEADER_FORMAT_VERSION,
         sha256=sha,
         fixed_point=1 if mode == "fixed" else 0,
+        model=cfg0.model,
+        model_hopf=1 if cfg0.model == "hopf" else 0,
+        model_matsuoka=1 if cfg0.model == "matsuoka" else 0,
+        model_kuramoto=1 if cfg0.model == "kuramoto" else 0,
+        model_leaky=1 if cfg0.model == "leaky" else 0,
         n=n,
         n_gaits=len(configs),
         T_literal=_c.float32(T),
@@ -471,6 +645,8 @@ def export(
     mode = "fixed" if fixed_point else "float"
     sketch = _check_out(out)
     configs = _check_configs(configs, names)
+    if fixed_point and configs[0].model != "phase":
+        raise ExportError(f"--fixed-point exports the phase model only; model '{configs[0].model}' exports as float")
     cycles, ram = _check_budget(configs, mode)
     if isinstance(robot, str):
         from cpgjax import robots
@@ -490,6 +666,7 @@ def export(
         "format": FORMAT,
         "cpgjax_version": __version__,
         "mode": mode,
+        "model": configs[0].model,
         "sha256": sha,
         "sketch": f"{sketch}.ino",
         "robot": robot_name,
@@ -500,7 +677,7 @@ def export(
     files = {
         "cpg_gaits.h": header,
         "cpg.h": _template("cpg.h"),
-        "cpg.c": _template("cpg_fixed.c" if fixed_point else "cpg_float.c"),
+        "cpg.c": _cpg_c(mode, configs[0].model),
         "cpg_servo.h": _template("cpg_servo.h"),
         "cpg_servo.c": _template("cpg_servo.c"),
         f"{sketch}.ino": Template(_template("sketch.ino")).substitute(
@@ -510,6 +687,13 @@ def export(
     }
     _write_folder(out, files)
     return ExportResult(out, tuple(sorted(files)), mode, sha, cycles, ram)
+
+
+def _cpg_c(mode: str, model: str) -> str:
+    """The C update of the model, with (float) the servo mapping both models share."""
+    if mode == "fixed":
+        return _template("cpg_fixed.c")
+    return _template(_TEMPLATE[model]) + _template("cpg_servo_us_float.c")
 
 
 def load_manifest(folder: str | os.PathLike) -> dict:
