@@ -578,7 +578,8 @@ def load(path: str | Path) -> Job:
 
 
 def start_config(job: Job) -> CPGConfig:
-    """The start gait: a built-in gait name (as the job's model, default phase), or a
+    """The start gait: a built-in gait name (the job's robot's, e.g. the salamander's
+    ``walk``, phase model; else the hexapod's, as the job's model, default phase), or a
     params file relative to the job file (its model must be the job's, if it names one);
     with the job's ``[hidden]`` oscillators appended and its ``[[feedback]]`` terms (if
     any) added."""
@@ -601,6 +602,14 @@ def start_config(job: Job) -> CPGConfig:
 
 
 def _start_file(job: Job) -> CPGConfig:
+    from cpgjax import robots
+
+    try:
+        robot = robots.get_robot(job.robot)
+    except InputError:  # robot "cpg", or a typo the objective reports
+        robot = None
+    if robot is not None and job.start in robot.gaits and (job.model or "phase") == "phase":
+        return robot.gait(job.start)
     if job.start in gaits.BUILTIN:
         try:
             return gaits.hexapod_gait(job.start, model=job.model or "phase")
@@ -608,7 +617,8 @@ def _start_file(job: Job) -> CPGConfig:
             raise JobError(f"{job.source}: key 'model': {err}") from None
     path = Path(job.folder) / job.start
     if not path.exists():
-        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(gaits.BUILTIN)}) nor a file")
+        names = robot.gaits if robot is not None else gaits.BUILTIN
+        raise JobError(f"{job.source}: key 'start' = '{job.start}' is neither a built-in gait ({', '.join(names)}) nor a file")
     try:
         config = params_mod.load(path)
     except InputError as err:

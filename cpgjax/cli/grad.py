@@ -26,7 +26,7 @@ def run(args) -> int:
     from cpgjax import sim
 
     robot, config = load_robot_source(args)
-    value, g = sim.grad(robot, config, args.seconds, seed=args.seed, objective=args.objective,
+    value, g = sim.grad(robot, config, args.seconds, seed=args.seed, objective=args.objective, world=args.world,
                         n_starts=args.starts, warmup=args.warmup)
     fields = FIELDS if config.model == "phase" else g._fields  # another model: all its params
     grads = {k: np.asarray(getattr(g, k), float).tolist() for k in fields}

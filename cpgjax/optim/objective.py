@@ -147,7 +147,7 @@ def cpg_objective(objective: str, horizon: float, start: CPGConfig, options: Map
 
 # Options a job's [options] table may pass to cpgjax.sim.make_objective.
 SIM_OPTIONS = {"n_starts": int, "warmup": float, "chunk": int, "truncate": bool, "remat": bool, "unroll": int,
-               "pushes": list}
+               "pushes": list, "world": str}
 PUSH_KEYS = ("time", "duration", "force")
 
 
@@ -192,6 +192,8 @@ def _blame(err: InputError) -> str:
         return "robot"
     if msg.startswith("push"):
         return "options.pushes"
+    if msg.startswith("unknown world"):
+        return "options.world"
     for option in SIM_OPTIONS:
         if option in msg:
             return f"options.{option}"
@@ -234,6 +236,7 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
     n_starts = kwargs.get("n_starts", sim.DEFAULT_STARTS)
     warmup = kwargs.get("warmup", sim.DEFAULT_WARMUP)
     pushes = kwargs.get("pushes", ())
+    world = kwargs.get("world")
 
     def evaluate(config: CPGConfig) -> dict:
         # The same protocol as fn (same starts, warm-up, seed, pushes, drive), plus the torso's path.
@@ -241,7 +244,8 @@ def mjx_objective(robot_name: str, objective: str, horizon: float, start: CPGCon
         if score_from:  # the scored stretch is the last segment of "0=from,score_from=to"
             command = drive_mod.command([*drive.times, score_from], [*drive.values, drive.values[-1]]) if len(drive.times) == 1 else drive
         res = sim.evaluate(robot, config, horizon, seed=seed, objective=objective, n_starts=n_starts, warmup=warmup,
-                           pushes=pushes, return_outputs=True, **({} if command is None else {"drive": command}))
+                           pushes=pushes, return_outputs=True, **({} if command is None else {"drive": command}),
+                           **({} if world is None else {"world": world}))
         pos = res.pop("outputs").pos
         value = res["objective"]
         if score_from:
