@@ -5,13 +5,12 @@ A level is a job file; every level must name the same robot, objective, horizon 
 options (the objective is the same, only ``[[vary]]`` differs). Shipped levels:
 
 * ``optimize/hexapod-forward-physical.toml``: the shipped job's structure, 8 variables;
-* ``optimize/hexapod-full-physical.toml``: the whole 3-oscillator network, 21 variables.
+* ``optimize/hexapod-full-physical.toml``: the whole 3-oscillator network, 21 variables;
+* ``optimize/hexapod-hidden-53.toml``, ``optimize/hexapod-hidden-131.toml``: 2 and 5 hidden
+  oscillators added by ``[hidden]`` (they couple, drive no servo), 53 and 131 variables.
 
-Hook for the next levels: about 60 variables needs per-oscillator output shaping or
-hidden oscillators, which the parameters cannot express yet (``CPGParams`` has one
-output map, ``x + r sin(phi)``, and ``cpgjax.robots`` drives one actuator per
-oscillator); the salamander's hundreds need its robot in ``cpgjax.robots``. Either is
-one more job file on the command line once it exists: nothing here changes.
+Any other level is one more job file on the command line (the salamander's hundreds are
+another robot, so another sweep: ``check_levels`` keeps one sweep one problem).
 
 For each level, method and seed the job runs its budget of forward simulator steps.
 Then, per level, targets at 90, 95 and 99 % of the best any run found at that level
@@ -138,17 +137,15 @@ def holdout_fn(base, n_starts: int):
     """Held-out score of a params file (MJX robots; None for the CPG-only ones)."""
     if base.robot == "cpg":
         return None
-    from cpgjax import jobs, params, robots, sim
+    from cpgjax import params, robots, sim
 
     robot = robots.get_robot(base.robot)
-    start = jobs.start_config(base)
     warmup = base.options.get("warmup", sim.DEFAULT_WARMUP)
 
     def ev(cfg):
         cfg = params.load(cfg) if isinstance(cfg, (str, Path)) else cfg
         return sim.evaluate(robot, cfg, base.horizon, seed=1000, objective=base.objective, n_starts=n_starts, warmup=warmup)["objective"]
 
-    ev.start = lambda: ev(start)
     return ev
 
 
@@ -225,9 +222,9 @@ def main(argv=None) -> int:
     levels = [jobs.override(jobs.load(p), population=a.population, sim_steps=a.sim_steps, early_stop=False) for p in a.jobs]
     check_levels(levels)
     holdout = holdout_fn(levels[0], a.holdout_starts)
-    start_holdout = holdout.start() if holdout else None
     runs = []
     for base in levels:
+        start_holdout = holdout(jobs.start_config(base)) if holdout else None  # hidden oscillators differ per level
         for seed in a.seeds:
             for method in a.methods:
                 out = Path(a.out) / f"{base.name}-{method}-s{seed}"
