@@ -40,6 +40,12 @@ def initialize(source: str = "job") -> None:
     import jax
 
     timeout = _int_env("CPGJAX_DISTRIBUTED_TIMEOUT", 1) or DEFAULT_TIMEOUT
+    # A task that dies is then not broadcast as fatal to the others: without it, the
+    # coordination service's error polling aborts a survivor with a C++ stack trace
+    # whenever it learns of the death before its next collective fails (a race a loaded
+    # machine loses); with it, that failing collective is how every survivor finds out,
+    # and the CLI says so in one line (cli/optimize.py: _peer_failed).
+    jax.config.update("jax_enable_recoverability", True)
     try:
         jax.distributed.initialize(
             num_processes=_int_env("JAX_NUM_PROCESSES", 1),

@@ -86,8 +86,11 @@ def test_two_processes_equal_one_and_only_process_0_writes(tmp_path):
     assert bests[0] == bests[1] and len(bests[0]) == 6
 
 
-@pytest.mark.parametrize("victim", [0, pytest.param(1, marks=pytest.mark.slow)], ids=["coordinator killed", "worker killed"])
-def test_a_killed_process_makes_the_other_exit_with_one_clear_line(tmp_path, victim):
+@pytest.mark.parametrize("victim, sig", [(0, signal.SIGKILL), pytest.param(1, signal.SIGKILL, marks=pytest.mark.slow)],
+                         ids=["coordinator killed", "worker killed"])
+def test_a_killed_process_makes_the_other_exit_with_one_clear_line(tmp_path, victim, sig):
+    """The survivor's next collective fails: one line, exit 3 (cluster.initialize keeps
+    jax.distributed from aborting it first)."""
     job = _job(tmp_path, 100_000)
     procs = _launch(job, _free_port(), tmp_path)
     log = tmp_path / "p0" / "run" / "log.jsonl"
@@ -96,7 +99,7 @@ def test_a_killed_process_makes_the_other_exit_with_one_clear_line(tmp_path, vic
         while not (log.exists() and log.read_bytes().count(b"\n") >= 3):
             assert time.monotonic() < deadline and all(p.poll() is None for p in procs), [p.communicate()[1][-2000:] for p in procs]
             time.sleep(0.05)
-        procs[victim].send_signal(signal.SIGKILL)
+        procs[victim].send_signal(sig)
         t0 = time.monotonic()
         survivor = procs[1 - victim]
         _, err = survivor.communicate(timeout=3 * TIMEOUT)
@@ -105,7 +108,8 @@ def test_a_killed_process_makes_the_other_exit_with_one_clear_line(tmp_path, vic
         _stop_all(procs)
     assert survivor.returncode == 3, (survivor.returncode, err[-3000:])
     ours = [line for line in err.splitlines() if line.startswith("cpgjax")]
-    assert len(ours) == 1 and re.match(rf"cpgjax optimize: error: process {1 - victim} of 2: a collective with the other "
-                                       r"processes failed \(.*\); another process has probably died\. The last checkpoint in "
+    assert len(ours) == 1 and re.match(rf"cpgjax optimize: error: process {1 - victim} of 2: (a collective with the other "
+                                       r"processes failed|no heartbeat from the other processes) \(.*\); another process has "
+                                       r"probably died\. The last checkpoint in "
                                        r"run is whole: run every process again with --resume$", ours[0]), ours
     assert waited < 3 * TIMEOUT

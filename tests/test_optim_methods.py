@@ -13,6 +13,7 @@ import pytest
 from cpgjax import gaits, jobs
 from cpgjax.optim import cmaes, gradient, harness, random_search
 from cpgjax.optim import space as sp
+from cpgjax.optim.methods import Evaluator
 from cpgjax.optim.objective import Objective, cpg_objective
 
 START = gaits.hexapod_gait("forward")
@@ -172,3 +173,20 @@ def test_cmaes_in_project_mode_stays_in_bounds():
     r = harness.search(cmaes.make(cmaes.CMAESConfig(sigma=0.15), s, 8), s, QUAD, sp.encode(s, START.params), population=8, iterations=30, seed=0)
     v = np.asarray(sp.values(s, r.best_z))
     assert np.all(v >= s.lo) and np.all(v <= s.hi) and r.best_f > -0.05
+
+
+@pytest.mark.parametrize("name", ["cmaes", "sep_cmaes"])
+def test_es_searches_a_coordinate_whose_start_sits_on_a_bound(name):
+    """The seed's forward gait has omega = 2 pi: put the lower bound there. Encoded, that
+    start is z = -9.2, where sigma 1 would move omega by 1e-3 of its range; the ES's mean
+    starts pulled inside (cmaes.MEAN_LIMIT), so its first samples spread over the range."""
+    s = sp.make_space(START.params, [sp.Variable("omega", ((0,), (1,), (2,)), (1.0, 1.0, 1.0), float(START.params.omega[0]), 15.0, "omega")])
+    z0 = jnp.asarray(sp.encode(s, START.params))[None]
+    assert float(z0[0, 0]) < -9.0
+    m = cmaes.make(cmaes.CMAESConfig(sigma=1.0), s, 64, name)
+    state = m.init(jax.random.PRNGKey(0), z0)
+    seen = []
+    m.step(state, jax.random.PRNGKey(1), Evaluator(value=lambda z: (seen.append(z), jnp.zeros(z.shape[0]))[1], value_and_grad=None))
+    omega = np.asarray(sp.values(s, seen[0]))[:, 0]
+    span = 15.0 - float(START.params.omega[0])
+    assert omega.std() > 0.05 * span and omega.max() - omega.min() > 0.3 * span

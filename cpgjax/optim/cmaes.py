@@ -21,6 +21,11 @@ from cpgjax.optim.methods import Evaluated, Evaluator, Method
 from cpgjax.optim.space import Space
 
 _WORST = 1e30
+# The distribution's mean starts at most this far out in z. A start value on a bound sits
+# at z = +-9.2 under ``reparam`` (space._EDGE), where sigma 1 moves it by 1e-3 of its
+# range: that coordinate would be frozen for the run. sigmoid(3) = 0.953, so the mean
+# starts within 5 % of the range from the bound and every coordinate is searched.
+MEAN_LIMIT = 3.0
 
 
 class CMAESConfig(NamedTuple):
@@ -44,8 +49,10 @@ def make(cfg: CMAESConfig, space: Space, population: int, name: str = "cmaes") -
     es_params = es.default_params.replace(std_init=jnp.asarray(cfg.sigma))
 
     def init(key, z0) -> CMAESState:
-        # The distribution starts at the population's first member: the start gait.
-        return CMAESState(es.init(key, z0[0], es_params))
+        # The distribution starts at the population's first member, the start gait (its
+        # coordinates on a bound pulled just inside, MEAN_LIMIT; a no-op for ``project``'s
+        # unit box).
+        return CMAESState(es.init(key, jnp.clip(z0[0], -MEAN_LIMIT, MEAN_LIMIT), es_params))
 
     def step(state: CMAESState, key, ev: Evaluator):
         k_ask, k_tell = jax.random.split(key)
