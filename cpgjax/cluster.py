@@ -35,11 +35,16 @@ def _int_env(name: str, minimum: int) -> int | None:
     return value
 
 
+def timeout() -> int:
+    """CPGJAX_DISTRIBUTED_TIMEOUT, s."""
+    return _int_env("CPGJAX_DISTRIBUTED_TIMEOUT", 1) or DEFAULT_TIMEOUT
+
+
 def initialize(source: str = "job") -> None:
     """``jax.distributed.initialize`` from the environment; InputError if it fails."""
     import jax
 
-    timeout = _int_env("CPGJAX_DISTRIBUTED_TIMEOUT", 1) or DEFAULT_TIMEOUT
+    wait = timeout()
     # A task that dies is then not broadcast as fatal to the others: without it, the
     # coordination service's error polling aborts a survivor with a C++ stack trace
     # whenever it learns of the death before its next collective fails (a race a loaded
@@ -50,12 +55,70 @@ def initialize(source: str = "job") -> None:
         jax.distributed.initialize(
             num_processes=_int_env("JAX_NUM_PROCESSES", 1),
             process_id=_int_env("JAX_PROCESS_ID", 0),
-            initialization_timeout=timeout,
-            heartbeat_timeout_seconds=timeout,
-            shutdown_timeout_seconds=timeout,
+            initialization_timeout=wait,
+            heartbeat_timeout_seconds=wait,
+            shutdown_timeout_seconds=wait,
         )
     except (RuntimeError, ValueError, TypeError) as err:
         raise InputError(f"{source}: key 'distributed': jax.distributed.initialize failed ({' '.join(str(err).split())[:300]})") from None
+
+
+class Watch:
+    """Calls ``on_lost(detail)`` (it must not return) from a daemon thread as soon as the
+    coordination service no longer counts every process as alive, or cannot be reached
+    (process 0, which hosts it, died). A survivor then says so even when it is not in a
+    collective that would fail, or waits in one that never will (a barrier, a peer that
+    hangs). Tasks are recoverable (:func:`initialize`), so jax.distributed's shutdown
+    barrier no longer holds a finished process back: :meth:`finish` is that barrier, and a
+    process that passed it is not reported."""
+
+    _DONE = "cpgjax/done/"
+
+    def __init__(self, on_lost, every: float = 1.0):
+        import threading
+
+        from jax._src import distributed as _dist
+
+        self._client, self._n = _dist.global_state.client, _dist.global_state.num_processes
+        self._stop = threading.Event()
+        if self._client is None or not hasattr(self._client, "get_live_nodes"):
+            self._stop.set()
+            return
+        self._on_lost, self._every = on_lost, every
+        threading.Thread(target=self._loop, name="cpgjax-cluster-watch", daemon=True).start()
+
+    def _finished(self, k: int) -> bool:
+        try:
+            return self._client.key_value_try_get(f"{self._DONE}{k}") == "1"
+        except Exception:  # not set (NOT_FOUND), or the service is gone
+            return False
+
+    def _loop(self) -> None:
+        while not self._stop.wait(self._every):
+            try:
+                live = self._client.get_live_nodes(list(range(self._n)))
+                dead = [k for k in range(self._n) if k not in live and not self._finished(k)]
+            except Exception as err:  # the service is gone with process 0
+                detail = " ".join(str(err).split())[:200]
+            else:
+                if not dead:
+                    continue
+                detail = f"process {', '.join(map(str, dead))} stopped answering the coordination service"
+            if not self._stop.is_set():
+                self._on_lost(detail)
+
+    def finish(self, timeout_s: int) -> None:
+        """This process's run ended well: wait (still watching) until every process's has."""
+        if not self._stop.is_set():
+            from jax._src import distributed as _dist
+
+            pid = _dist.global_state.process_id
+            self._client.key_value_set(f"{self._DONE}{pid}", "1", allow_overwrite=True)
+            self._client.wait_at_barrier("cpgjax/finish", timeout_s * 1000)
+        self._stop.set()
+
+    def stop(self) -> None:
+        self._stop.set()
 
 
 def processes() -> tuple[int, int]:

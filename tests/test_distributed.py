@@ -86,11 +86,14 @@ def test_two_processes_equal_one_and_only_process_0_writes(tmp_path):
     assert bests[0] == bests[1] and len(bests[0]) == 6
 
 
-@pytest.mark.parametrize("victim, sig", [(0, signal.SIGKILL), pytest.param(1, signal.SIGKILL, marks=pytest.mark.slow)],
-                         ids=["coordinator killed", "worker killed"])
+@pytest.mark.parametrize("victim, sig", [(0, signal.SIGKILL), pytest.param(1, signal.SIGKILL, marks=pytest.mark.slow),
+                                         pytest.param(1, signal.SIGSTOP, marks=pytest.mark.slow)],
+                         ids=["coordinator killed", "worker killed", "worker hangs"])
 def test_a_killed_process_makes_the_other_exit_with_one_clear_line(tmp_path, victim, sig):
-    """The survivor's next collective fails: one line, exit 3 (cluster.initialize keeps
-    jax.distributed from aborting it first)."""
+    """The survivor's next collective fails, or its watch (cluster.watch) finds the other
+    process gone from the coordination service first: one line, exit 3 either way, and
+    no abort by jax.distributed (cluster.initialize) or wait for a collective that never
+    fails."""
     job = _job(tmp_path, 100_000)
     procs = _launch(job, _free_port(), tmp_path)
     log = tmp_path / "p0" / "run" / "log.jsonl"
@@ -109,7 +112,7 @@ def test_a_killed_process_makes_the_other_exit_with_one_clear_line(tmp_path, vic
     assert survivor.returncode == 3, (survivor.returncode, err[-3000:])
     ours = [line for line in err.splitlines() if line.startswith("cpgjax")]
     assert len(ours) == 1 and re.match(rf"cpgjax optimize: error: process {1 - victim} of 2: (a collective with the other "
-                                       r"processes failed|no heartbeat from the other processes) \(.*\); another process has "
+                                       r"processes failed|lost the other processes) \(.*\); another process has "
                                        r"probably died\. The last checkpoint in "
                                        r"run is whole: run every process again with --resume$", ours[0]), ours
     assert waited < 3 * TIMEOUT

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import sys
 
 from cpgjax.cli import EXIT_FAILED
@@ -93,12 +94,16 @@ class _Signals:
         return signal.Signals(self.signum or signal.SIGINT).name
 
 
-def _peer_failed(err, out, processes: tuple[int, int]) -> None:
-    """A collective failed with several processes: another one died. Say so on one line
-    and leave now: jax.distributed's exit barrier would wait for the dead process, then
-    abort this one with a stack trace."""
+_ONE_LINE = threading.Lock()
+
+
+def _peer_failed(err, out, processes: tuple[int, int], what: str = "a collective with the other processes failed") -> None:
+    """A collective failed with several processes, or the coordination service lost one
+    (cluster.watch): another one died. Say so on one line and leave now: jax.distributed's
+    exit barrier would wait for the dead process, then abort this one with a stack trace."""
+    _ONE_LINE.acquire()  # the main thread and the watch may both find out: one says it, the other waits for the exit
     first = " ".join(str(err).split())[:200]
-    print(f"cpgjax optimize: error: process {processes[0]} of {processes[1]}: a collective with the other processes failed "
+    print(f"cpgjax optimize: error: process {processes[0]} of {processes[1]}: {what} "
           f"({first}); another process has probably died. The last checkpoint in {out} is whole: "
           "run every process again with --resume", file=sys.stderr, flush=True)
     sys.stdout.flush()
@@ -142,9 +147,17 @@ def _run(args, signals: _Signals) -> int:
     from cpgjax.optim.harness import Stopped
 
     out = args.out or job.output
+    watch = None
+    if several:
+        from cpgjax import cluster
+
+        where = cluster.processes()
+        watch = cluster.Watch(lambda detail: _peer_failed(detail, out, where, "lost the other processes"))
     try:
         outcome = jobs.run_job(job, args.out, iterations=args.iterations, resume=args.resume, force=args.force, method=args.method,
                                callback=callback, stop=signals.requested)
+        if watch is not None:
+            watch.finish(cluster.timeout())
     except Stopped as stopped:
         print(f"cpgjax optimize: interrupted by {signals.name()}: stopped after iteration {stopped.iteration} of {stopped.iterations}, "
               f"checkpoint saved in {out}; continue with --resume", file=sys.stderr)
@@ -162,6 +175,8 @@ def _run(args, signals: _Signals) -> int:
             _peer_failed(err, out, cluster.processes())
         raise
     finally:
+        if watch is not None:
+            watch.stop()
         if bar is not None:
             bar.close()
     s = outcome.summary
