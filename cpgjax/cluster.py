@@ -108,13 +108,25 @@ class Watch:
                 self._on_lost(detail)
 
     def finish(self, timeout_s: int) -> None:
-        """This process's run ended well: wait (still watching) until every process's has."""
+        """This process's run ended well: wait (still watching) until every process's
+        has, then leave in order. Process 0 hosts the coordination service, so it goes
+        last: the others disconnect first (a client whose service is gone aborts at exit)."""
         if not self._stop.is_set():
+            import time
+
+            import jax
             from jax._src import distributed as _dist
 
             pid = _dist.global_state.process_id
             self._client.key_value_set(f"{self._DONE}{pid}", "1", allow_overwrite=True)
             self._client.wait_at_barrier("cpgjax/finish", timeout_s * 1000)
+            self._stop.set()
+            if pid != 0:
+                jax.distributed.shutdown()
+            else:
+                deadline = time.monotonic() + timeout_s
+                while time.monotonic() < deadline and len(self._client.get_live_nodes(list(range(self._n)))) > 1:
+                    time.sleep(0.05)
         self._stop.set()
 
     def stop(self) -> None:
