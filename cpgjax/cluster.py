@@ -11,6 +11,10 @@ manager jax.distributed recognises (SLURM, Open MPI, Kubernetes, Cloud TPU).
 ``CPGJAX_DISTRIBUTED_TIMEOUT`` (seconds, default 60) bounds the wait for the others at
 the start and how long a process that sends no heartbeat counts as alive: a process
 that dies makes the others fail within it instead of hanging.
+
+A dead process is noticed one of two ways: a collective with it fails (its sockets
+closed), or the coordination service stops counting it as alive (:class:`Watch`, which
+also catches a peer that hangs). Both end in one line from the CLI and exit 3.
 """
 
 from __future__ import annotations
@@ -48,8 +52,8 @@ def initialize(source: str = "job") -> None:
     # A task that dies is then not broadcast as fatal to the others: without it, the
     # coordination service's error polling aborts a survivor with a C++ stack trace
     # whenever it learns of the death before its next collective fails (a race a loaded
-    # machine loses); with it, that failing collective is how every survivor finds out,
-    # and the CLI says so in one line (cli/optimize.py: _peer_failed).
+    # machine loses); with it, a survivor finds out from its next failing collective or
+    # from its Watch, and the CLI says so in one line (cli/optimize.py: _peer_failed).
     jax.config.update("jax_enable_recoverability", True)
     try:
         jax.distributed.initialize(
