@@ -156,8 +156,8 @@ def _run(args, signals: _Signals) -> int:
     try:
         outcome = jobs.run_job(job, args.out, iterations=args.iterations, resume=args.resume, force=args.force, method=args.method,
                                callback=callback, stop=signals.requested)
-        if watch is not None:
-            watch.finish(cluster.timeout())
+        if watch is not None:  # process 0 may still be writing and plotting; the watch still catches a death meanwhile
+            watch.finish(10 * cluster.timeout())
     except Stopped as stopped:
         print(f"cpgjax optimize: interrupted by {signals.name()}: stopped after iteration {stopped.iteration} of {stopped.iterations}, "
               f"checkpoint saved in {out}; continue with --resume", file=sys.stderr)
