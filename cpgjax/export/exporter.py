@@ -693,7 +693,11 @@ def _cpg_c(mode: str, model: str) -> str:
     """The C update of the model, with (float) the servo mapping both models share."""
     if mode == "fixed":
         return _template("cpg_fixed.c")
-    return _template(_TEMPLATE[model]) + _template("cpg_servo_us_float.c")
+    text = _template(_TEMPLATE[model])
+    if model != "phase":  # the phase model's cpg_float.c is whole, as it was
+        marker = next(line for line in text.splitlines(keepends=True) if "@CPG_FLOAT_COMMON@" in line)
+        text = text.replace(marker, _template("cpg_float_common.c"))
+    return text + _template("cpg_servo_us_float.c")
 
 
 def load_manifest(folder: str | os.PathLike) -> dict:

@@ -5,28 +5,10 @@
 #include "cpg.h"
 
 #include <math.h>
-#ifndef __AVR__
-#include <string.h>
-#endif
+/* @CPG_FLOAT_COMMON@ (cpgjax export puts cpg_float_common.c here: ROM reads, cpg_set_gait) */
 
 #define CPG_PI_F 3.14159265358979323846f
 #define CPG_TWO_PI_F 6.28318530717958647692f
-
-static float rom_float(const float *p)
-{
-    return CPG_ROM_FLOAT(p);
-}
-
-static uint32_t rom_bits(const float *p)
-{
-#ifdef __AVR__
-    return pgm_read_dword(p);
-#else
-    uint32_t u;
-    memcpy(&u, p, sizeof u);
-    return u;
-#endif
-}
 
 /* Phases kept in [-pi, pi), exactly as cpg_float.c does (see its comment). */
 static float wrap_phase(float phi)
@@ -53,12 +35,6 @@ void cpg_init(cpg_t *c, uint8_t gait)
         c->phi[i] = wrap_phase(rom_float(&s->phi[i]));
     c->gait = gait;
     update_output(c);
-}
-
-void cpg_set_gait(cpg_t *c, uint8_t gait)
-{
-    if (gait < CPG_N_GAITS)
-        c->gait = gait;
 }
 
 static float new_phi[CPG_N];

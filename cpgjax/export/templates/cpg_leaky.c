@@ -5,25 +5,7 @@
 #include "cpg.h"
 
 #include <math.h>
-#ifndef __AVR__
-#include <string.h>
-#endif
-
-static float rom_float(const float *p)
-{
-    return CPG_ROM_FLOAT(p);
-}
-
-static uint32_t rom_bits(const float *p)
-{
-#ifdef __AVR__
-    return pgm_read_dword(p);
-#else
-    uint32_t u;
-    memcpy(&u, p, sizeof u);
-    return u;
-#endif
-}
+/* @CPG_FLOAT_COMMON@ (cpgjax export puts cpg_float_common.c here: ROM reads, cpg_set_gait) */
 
 static void update_output(cpg_t *c)
 {
@@ -42,12 +24,6 @@ void cpg_init(cpg_t *c, uint8_t gait)
     }
     c->gait = gait;
     update_output(c);
-}
-
-void cpg_set_gait(cpg_t *c, uint8_t gait)
-{
-    if (gait < CPG_N_GAITS)
-        c->gait = gait;
 }
 
 /* Synaptic outputs s(v) of the old state, which every synapse reads. */
