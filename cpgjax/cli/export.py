@@ -1,4 +1,5 @@
-"""cpgjax export PARAMS.json [MORE.json ...] --out DIR [--robot NAME|none] [--servos FILE] [--fixed-point]: write firmware."""
+"""cpgjax export PARAMS.json [MORE.json ...] --out DIR [--robot NAME|none] [--servos FILE] [--fixed-point]
+[--drive-input const|analog:A0|serial [--drive-range LO,HI]]: write firmware."""
 
 from __future__ import annotations
 
@@ -31,6 +32,12 @@ def add_parser(sub):
     p.add_argument("--fixed-point", action="store_true", help="integer phases and a Q15 sine table (for networks the float update cannot run in time)")
     p.add_argument("--names", nargs="+", metavar="NAME", help="C names of the gaits, one per params file (default: each file's name)")
     p.add_argument("--servo-pins", metavar="P,P,...", help=f"with --robot {NO_ROBOT}: Arduino pins of oscillators 0, 1, ... (default 9,10,11)")
+    p.add_argument("--drive-input", metavar="SOURCE",
+                   help="for gaits with drive maps, where the sketch reads the drive: const (default: the gait's default drive), "
+                        "analog:A0 .. analog:A5 (a potentiometer, 0..1023 onto the drive range) or serial ('d' then a byte "
+                        "0..255 onto the drive range); docs/firmware.md")
+    p.add_argument("--drive-range", metavar="LO,HI",
+                   help="the drives the analogue or serial input's ends stand for (default: the gaits' lowest d_lo to highest d_hi)")
     return p
 
 
@@ -38,6 +45,9 @@ def run(args) -> int:
     from cpgjax import params, robots
     from cpgjax.export import export, load_mounting, servos
 
+    from cpgjax.export import drive_c
+
+    drive_input = drive_c.parse_input(args.drive_input, args.drive_range)  # before loading: a bad value writes nothing
     configs = [params.load(path) for path in args.params]
     if args.names is not None:
         if len(args.names) != len(configs):
@@ -66,6 +76,6 @@ def run(args) -> int:
         if args.servos:
             kwargs["mounting"] = load_mounting(args.servos, [jm.actuator for jm in robot.joints])
     result = export(configs, args.out, names=names, sources=[Path(p).name for p in args.params],
-                    fixed_point=args.fixed_point, **kwargs)
+                    fixed_point=args.fixed_point, drive_input=drive_input, **kwargs)
     args.stdout.write(json.dumps(result.summary()) + "\n")
     return 0

@@ -14,12 +14,18 @@ def add_parser(sub):
     p.add_argument("--json", action="store_true", help="print the figures as JSON (the default)")
     p.add_argument("--steps", type=int, default=1000, help="steps per gait (default 1000)")
     p.add_argument("--host-only", action="store_true", help="skip avr-gcc and simavr")
+    p.add_argument("--drive-ramp", metavar="T=D,...",
+                   help="with drive maps: the drive schedule of the ramp run (default: from half a span below the export's "
+                        "drive range to a span above it over 3 s)")
     return p
 
 
 def run(args) -> int:
     from cpgjax.export.check import firmware_check
 
-    result = firmware_check(args.folder, steps=args.steps, avr=not args.host_only)
+    from cpgjax import drive
+
+    ramp = drive.parse(args.drive_ramp, "--drive-ramp") if args.drive_ramp is not None else None
+    result = firmware_check(args.folder, steps=args.steps, avr=not args.host_only, drive_ramp=ramp)
     args.stdout.write(json.dumps(result) + "\n")
     return 0

@@ -21,10 +21,10 @@ from typing import Sequence
 
 import numpy as np
 
-from cpgjax import __version__, drive
+from cpgjax import __version__
 from cpgjax._io import temporary_folder
 from cpgjax.errors import ExportError
-from cpgjax.export import _c, fixed
+from cpgjax.export import _c, drive_c, fixed
 from cpgjax.export import servos as servos_mod
 from cpgjax.export.servos import Servo
 from cpgjax.params import CPGConfig, to_dict, validate
@@ -171,8 +171,6 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
     _c.check_unique(list(names), "gait name")
     out = [validate(c, f"gait '{name}'") for c, name in zip(configs, names)]
     for cfg, name in zip(out, names):
-        if cfg.model == "phase" and not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
-            raise ExportError(f"gait '{name}': drive maps are not exported yet")
         if getattr(cfg.params, "feedback", None) is not None:  # only the phase model has feedback terms
             raise ExportError(f"gait '{name}': feedback terms are not exported yet (the firmware runs open loop)")
     first = out[0]
@@ -203,7 +201,7 @@ def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
     n = configs[0].n
     T = configs[0].T
     model = configs[0].model
-    cycles = max(estimate_cycles(mode, n, _edges(c), model) for c in configs)
+    cycles = max(estimate_cycles(mode, n, _edges(c), model) for c in configs) + drive_c.estimate_cycles(configs, mode)
     budget = int(TIME_BUDGET_FRACTION * T * F_CPU)
     hint = "" if mode == "fixed" or model != "phase" else "; try --fixed-point"
     if cycles > budget:
@@ -211,13 +209,13 @@ def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
             f"network of {n} oscillators with {max(_edges(c) for c in configs)} couplings needs about {cycles} cycles "
             f"per update in {mode} mode, over the budget of {budget} ({TIME_BUDGET_FRACTION:g} of T = {T:g} s at 16 MHz){hint}"
         )
-    flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs), model)
+    flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs), model) + drive_c.estimate_flash(configs, mode)
     if flash > FLASH_BUDGET_BYTES:
         raise ExportError(
             f"{len(configs)} gaits of {n} oscillators need about {flash} B of tables in flash, over the budget of "
             f"{FLASH_BUDGET_BYTES} B{hint}"
         )
-    ram = estimate_ram(n, model)
+    ram = estimate_ram(n, model) + drive_c.estimate_ram(configs)
     if ram > RAM_BUDGET_BYTES:
         raise ExportError(f"network of {n} oscillators needs about {ram} B of SRAM, over the budget of {RAM_BUDGET_BYTES} B")
     return cycles, ram
@@ -518,7 +516,8 @@ def _fixed_data(configs, names, sources, enc) -> str:
     )
 
 
-def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, robot: str | None = None) -> str:
+def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, robot: str | None = None,
+           drive_input: drive_c.DriveInput | None = None) -> str:
     cfg0 = configs[0]
     n = cfg0.n
     T = cfg0.T
@@ -533,6 +532,7 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         types, data = _fixed_types(enc["shift"], len(enc["edges"]), enc["c_shifts"]), _fixed_data(configs, names, sources, enc)
     else:
         types, data = _float_types(), _float_data(configs, names, sources)
+    drive_types, drive_data = drive_c.header(configs, names, mode, drive_input)
     T_us = int(round(T * 1e6))
     if T_us < 1 or abs(T_us - T * 1e6) > 1e-6 * T * 1e6 + 1e-9:
         raise ExportError(f"T = {T!r} s is not a whole number of microseconds, which the sketch's loop needs")
@@ -561,10 +561,10 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         servo_enum=_enum("SERVO", [s.name for s in servos], "servos, in CPG_SERVO_PINS order") if servos else "",
         min_us=min((s.min_us for s in servos), default=544),
         max_us=max((s.max_us for s in servos), default=2400),
-        types=types + "\n\n" + _servo_types(mode),
+        types=types + "\n\n" + _servo_types(mode) + "\n\n" + drive_types,
         servo_data=_servo_data(servos, mode),
         gait_names=gait_names,
-        data=data,
+        data=data + ("\n\n" + drive_data if drive_data else ""),
     )
 
 
@@ -610,6 +610,7 @@ def export(
     robot=None,
     mounting: dict | None = None,
     servos: Sequence[Servo] | None = None,
+    drive_input: drive_c.DriveInput | str | None = None,
 ) -> ExportResult:
     """Write firmware for one or more gaits of one network into the folder ``out``.
 
@@ -627,6 +628,10 @@ def export(
         (:func:`cpgjax.export.servos.load_mounting`); default pins 9, 10, 11, ...,
         direction +1, no trim.
       servos: the servo table itself (overrides ``robot`` and ``mounting``).
+      drive_input: for gaits with drive maps, where the sketch reads the drive
+        (:func:`cpgjax.export.drive_c.parse_input`: ``"const"``, the gait's default
+        level; ``"analog:A0"``, a potentiometer; ``"serial"``, a byte after a 'd');
+        a range not given is the gaits' thresholds, lowest d_lo to highest d_hi.
 
     Raises:
       ExportError: bad names, values the format cannot hold, a network over the
@@ -647,6 +652,11 @@ def export(
     configs = _check_configs(configs, names)
     if fixed_point and configs[0].model != "phase":
         raise ExportError(f"--fixed-point exports the phase model only; model '{configs[0].model}' exports as float")
+    if isinstance(drive_input, str):
+        drive_input = drive_c.parse_input(drive_input)
+    drive_input = drive_c.check(configs, names, fixed_point, drive_input)
+    if fixed_point and drive_input is not None:
+        drive_c.check_advance(configs, names)
     cycles, ram = _check_budget(configs, mode)
     if isinstance(robot, str):
         from cpgjax import robots
@@ -659,9 +669,10 @@ def export(
         else:
             servos = servos_mod.plain_servos(configs[0].joints)
     servos = _check_servos(servos, configs, mode)
+    drive_c.check_pin(drive_input, servos)
     robot_name = robot.name if robot is not None else None
     sha = params_hash(configs)
-    header = render(configs, names, sources, mode, servos, sha, robot_name)
+    header = render(configs, names, sources, mode, servos, sha, robot_name, drive_input)
     manifest = {
         "format": FORMAT,
         "cpgjax_version": __version__,
@@ -672,6 +683,7 @@ def export(
         "robot": robot_name,
         "servos": [servos_mod.as_dict(s) for s in servos],
         "estimate": {"cycles_per_step": cycles, "ram_bytes": ram},
+        "drive": drive_c.as_dict(drive_input),
         "gaits": [{"name": nm, "source": src, "params": to_dict(c)} for c, nm, src in zip(configs, names, sources)],
     }
     files = {
@@ -723,4 +735,8 @@ def load_manifest(folder: str | os.PathLike) -> dict:
         data["servo_table"] = [servos_mod.from_dict(s) for s in data["servos"]]
     except (KeyError, TypeError):
         raise ExportError(f"{path}: malformed 'servos'") from None
+    try:
+        data["drive_input"] = drive_c.from_dict(data.get("drive"))
+    except (KeyError, TypeError, IndexError, ValueError):
+        raise ExportError(f"{path}: malformed 'drive'") from None
     return data

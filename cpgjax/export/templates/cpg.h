@@ -66,6 +66,14 @@ typedef struct {
     int32_t dx[CPG_N];
     int32_t theta[CPG_N];
     uint8_t gait;
+#if CPG_DRIVE
+    /* The drive (Q16) and the targets it gives (cpg_set_drive): omega as the phase
+     * advance per step, R and X in Q26 rad. */
+    int32_t drive;
+    int32_t drive_omega[CPG_N];
+    int32_t drive_R[CPG_N];
+    int32_t drive_X[CPG_N];
+#endif
 } cpg_t;
 #define CPG_THETA_RAD(c, i) ((float)(c)->theta[i] * (1.0f / 16777216.0f))
 #else
@@ -79,6 +87,13 @@ typedef struct {
     float dx[CPG_N];
     float theta[CPG_N];
     uint8_t gait;
+#if CPG_DRIVE
+    /* The drive and the omega (rad/s), R and X (rad) it gives (cpg_set_drive). */
+    float drive;
+    float drive_omega[CPG_N];
+    float drive_R[CPG_N];
+    float drive_X[CPG_N];
+#endif
 } cpg_t;
 #define CPG_THETA_RAD(c, i) ((c)->theta[i])
 #endif
@@ -90,6 +105,15 @@ void cpg_init(cpg_t *c, uint8_t gait);
 void cpg_set_gait(cpg_t *c, uint8_t gait);
 /* One Euler step of CPG_T seconds; updates c->theta. */
 void cpg_step(cpg_t *c);
+#if CPG_DRIVE
+/* Set the drive (drive units; Q16 in fixed point): omega, R and X of every oscillator
+ * follow the gait's drive maps from the next step on (evaluated here, once per change;
+ * r and x move to the new targets along their critically damped paths). */
+void cpg_set_drive(cpg_t *c, cpg_drive_t d);
+/* The drive an input value v (0 .. CPG_DRIVE_INPUT_MAX: the ADC's 0..1023 or a byte)
+ * stands for: CPG_DRIVE_LO + v * CPG_DRIVE_STEP, the range given at export. */
+cpg_drive_t cpg_drive_from_input(uint16_t v);
+#endif
 /* Pulse of servo k (0 .. CPG_N_SERVOS - 1, in CPG_SERVO_PINS order), microseconds:
  * the robot's sign, offset and joint clamp, then the servo's mounting (cpg_gaits.h). */
 uint16_t cpg_servo_us(const cpg_t *c, uint8_t k);

@@ -107,6 +107,77 @@ CPG_INLINE int16_t sin_q15(uint32_t phase)
 #define CPG_K_SCALE(t) ((t) >> (-CPG_K_SHIFT))
 #endif
 
+#if CPG_DRIVE
+/* ---- Drive maps (cpgjax/drive.py, the sharp map): omega, R, X of every oscillator
+ * from the drive d (Q16), evaluated into cpg_t when the drive or the gait changes, not
+ * in every step (a constant drive costs the step nothing). Integer only, so host and
+ * AVR agree to the bit: the ramp s in Q15 from one product, each target the low value
+ * plus s times the rise, then the gate (1 - off) where the drive is past a threshold. */
+static int32_t drive_target(int32_t lo, int32_t rise, uint8_t full, int16_t s, uint16_t keep)
+{
+    int32_t q = lo + (full ? rise : s ? mul32x16(rise * 2, s) : 0);
+    if (keep != 32768U)
+        q = mul32x16(q, (int16_t)keep) * 2;
+    return q;
+}
+
+static void drive_targets(cpg_t *c)
+{
+    const cpg_gait_t *g = &cpg_gaits[c->gait];
+    const cpg_drive_map_t *m = &cpg_drive_maps[c->gait];
+    const int32_t d = c->drive;
+    uint8_t i;
+    for (i = 0; i < CPG_N; i++) {
+        const int32_t lo = (int32_t)CPG_ROM_DWORD(&m->d_lo[i]), hi = (int32_t)CPG_ROM_DWORD(&m->d_hi[i]);
+        int16_t s = 0;
+        uint8_t full = 0;
+        uint16_t keep = 32768U;
+        if (d < lo) {
+            keep = (uint16_t)CPG_ROM_WORD(&m->keep_lo[i]);
+        } else if (d >= hi) {
+            full = 1; /* the whole rise, exactly */
+            if (d > hi)
+                keep = (uint16_t)CPG_ROM_WORD(&m->keep_hi[i]);
+        } else if (d > lo) {
+            const int32_t t = mul32x16((d - lo) << CPG_ROM_BYTE(&m->s_l[i]), (int16_t)CPG_ROM_WORD(&m->s_m[i]));
+            const int32_t s32 = (t + 4096) >> 13;
+            s = (int16_t)(s32 > 32767 ? 32767 : s32);
+        }
+        c->drive_omega[i] = drive_target((int32_t)CPG_ROM_DWORD(&g->omega[i]), (int32_t)CPG_ROM_DWORD(&m->d_omega[i]), full, s, keep);
+        c->drive_R[i] = drive_target((int32_t)CPG_ROM_DWORD(&g->R[i]), (int32_t)CPG_ROM_DWORD(&m->d_R[i]), full, s, keep);
+        c->drive_X[i] = drive_target((int32_t)CPG_ROM_DWORD(&g->X[i]), (int32_t)CPG_ROM_DWORD(&m->d_X[i]), full, s, keep);
+    }
+}
+
+void cpg_set_drive(cpg_t *c, cpg_drive_t d)
+{
+    if (d == c->drive)
+        return;
+    c->drive = d;
+    drive_targets(c);
+}
+
+cpg_drive_t cpg_drive_from_input(uint16_t v)
+{
+    if (v > CPG_DRIVE_INPUT_MAX)
+        v = CPG_DRIVE_INPUT_MAX;
+    return CPG_DRIVE_LO + CPG_DRIVE_STEP * (int32_t)v;
+}
+
+/* cpg_init starts at the gait's default drive; cpg_set_gait keeps the drive. */
+#define DRIVE_ON_INIT(c) ((c)->drive = (int32_t)CPG_ROM_DWORD(&cpg_drive_maps[(c)->gait].d_default), drive_targets(c))
+#define DRIVE_ON_GAIT(c) drive_targets(c)
+#define TARGET_OMEGA(c, g, i) ((c)->drive_omega[i])
+#define TARGET_R(c, g, i) ((c)->drive_R[i])
+#define TARGET_X(c, g, i) ((c)->drive_X[i])
+#else
+#define DRIVE_ON_INIT(c) ((void)0)
+#define DRIVE_ON_GAIT(c) ((void)0)
+#define TARGET_OMEGA(c, g, i) ((int32_t)CPG_ROM_DWORD(&(g)->omega[i]))
+#define TARGET_R(c, g, i) ((int32_t)CPG_ROM_DWORD(&(g)->R[i]))
+#define TARGET_X(c, g, i) ((int32_t)CPG_ROM_DWORD(&(g)->X[i]))
+#endif
+
 static void update_output(cpg_t *c)
 {
     uint8_t i;
@@ -126,13 +197,16 @@ void cpg_init(cpg_t *c, uint8_t gait)
         c->dx[i] = (int32_t)CPG_ROM_DWORD(&s->dx[i]);
     }
     c->gait = gait;
+    DRIVE_ON_INIT(c);
     update_output(c);
 }
 
 void cpg_set_gait(cpg_t *c, uint8_t gait)
 {
-    if (gait < CPG_N_GAITS)
+    if (gait < CPG_N_GAITS) {
         c->gait = gait;
+        DRIVE_ON_GAIT(c);
+    }
 }
 
 /* Scratch for the new phases. Static rather than on the stack: a frame over 63
@@ -149,7 +223,7 @@ void cpg_step(cpg_t *c)
      * first, then r, dr, x, dx in place, each of which reads only its own old
      * values -- the seed's new_* update with one scratch array instead of five. */
     for (i = 0; i < CPG_N; i++) {
-        int32_t adv = (int32_t)CPG_ROM_DWORD(&g->omega[i]);
+        int32_t adv = TARGET_OMEGA(c, g, i);
         const uint32_t phi_i = c->phi[i];
         const cpg_edge_t *const end = &cpg_edges[CPG_ROM_WORD(&g->row[i + 1])];
         for (; ed < end; ed++) {
@@ -168,8 +242,8 @@ void cpg_step(cpg_t *c)
         const int16_t x_c1 = (int16_t)CPG_ROM_WORD(&g->x_c1), x_c2 = (int16_t)CPG_ROM_WORD(&g->x_c2);
         for (i = 0; i < CPG_N; i++) {
             const int32_t r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
-            const int32_t X = (int32_t)CPG_ROM_DWORD(&g->X[i]);
-            c->dr[i] = dr + MUL_CONST((int32_t)CPG_ROM_DWORD(&g->R[i]) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S);
+            const int32_t X = TARGET_X(c, g, i);
+            c->dr[i] = dr + MUL_CONST(TARGET_R(c, g, i) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S);
             c->r[i] = r + dr;
             /* At rest on its target the offset's step is exactly zero. */
             if (dx != 0 || x != X) {

@@ -41,6 +41,90 @@ static float wrap_phase(float phi)
     return phi;
 }
 
+#if CPG_DRIVE
+/* ---- Drive maps (cpgjax/drive.py): omega, R, X of every oscillator from the drive d,
+ *   q(d) = g(d) (q + (q_hi - q) s(d)),  s: the ramp from d_lo to d_hi,  g: the gate,
+ * evaluated into cpg_t when the drive or the gait changes, not in every step: a
+ * constant drive then costs the step nothing (it reads the targets instead of the
+ * table), and a changing one (a ramp, a potentiometer) one evaluation per change. */
+#if CPG_DRIVE_SMOOTH
+/* w softplus(x / w), without overflow for large |x| / w. */
+static float drive_softplus(float x, float w)
+{
+    return x > 0.0f ? x + w * logf(1.0f + expf(-x / w)) : w * logf(1.0f + expf(x / w));
+}
+
+static float drive_sigmoid(float z)
+{
+    return 1.0f / (1.0f + expf(-z));
+}
+#endif
+
+static void drive_targets(cpg_t *c)
+{
+    const cpg_gait_t *g = &cpg_gaits[c->gait];
+    const cpg_drive_map_t *m = &cpg_drive_maps[c->gait];
+    const float d = c->drive;
+    uint8_t i;
+#if CPG_DRIVE_SMOOTH
+    const float w = rom_float(&m->width);
+#endif
+    for (i = 0; i < CPG_N; i++) {
+        const float lo = rom_float(&m->d_lo[i]), hi = rom_float(&m->d_hi[i]);
+        const float off_lo = rom_float(&m->off_lo[i]), off_hi = rom_float(&m->off_hi[i]);
+        float s, gate = 1.0f;
+#if CPG_DRIVE_SMOOTH
+        if (w > 0.0f) {
+            s = (drive_softplus(d - lo, w) - drive_softplus(d - hi, w)) * rom_float(&m->inv_span[i]);
+            gate = (1.0f - off_lo * drive_sigmoid((lo - d) / w)) * (1.0f - off_hi * drive_sigmoid((d - hi) / w));
+        } else
+#endif
+        {
+            s = (d - lo) * rom_float(&m->inv_span[i]);
+            if (s < 0.0f)
+                s = 0.0f;
+            if (s > 1.0f)
+                s = 1.0f;
+            if (d < lo)
+                gate = 1.0f - off_lo;
+            else if (d > hi)
+                gate = 1.0f - off_hi;
+        }
+        c->drive_omega[i] = gate * (rom_float(&g->omega[i]) + rom_float(&m->d_omega[i]) * s);
+        c->drive_R[i] = gate * (rom_float(&g->R[i]) + rom_float(&m->d_R[i]) * s);
+        c->drive_X[i] = gate * (rom_float(&g->X[i]) + rom_float(&m->d_X[i]) * s);
+    }
+}
+
+void cpg_set_drive(cpg_t *c, cpg_drive_t d)
+{
+    if (d == c->drive)
+        return;
+    c->drive = d;
+    drive_targets(c);
+}
+
+cpg_drive_t cpg_drive_from_input(uint16_t v)
+{
+    if (v > CPG_DRIVE_INPUT_MAX)
+        v = CPG_DRIVE_INPUT_MAX;
+    return CPG_DRIVE_LO + CPG_DRIVE_STEP * (float)v;
+}
+
+/* cpg_init starts at the gait's default drive; cpg_set_gait keeps the drive. */
+#define DRIVE_ON_INIT(c) ((c)->drive = rom_float(&cpg_drive_maps[(c)->gait].d_default), drive_targets(c))
+#define DRIVE_ON_GAIT(c) drive_targets(c)
+#define TARGET_OMEGA(c, g, i) ((c)->drive_omega[i])
+#define TARGET_R(c, g, i) ((c)->drive_R[i])
+#define TARGET_X(c, g, i) ((c)->drive_X[i])
+#else
+#define DRIVE_ON_INIT(c) ((void)0)
+#define DRIVE_ON_GAIT(c) ((void)0)
+#define TARGET_OMEGA(c, g, i) rom_float(&(g)->omega[i])
+#define TARGET_R(c, g, i) rom_float(&(g)->R[i])
+#define TARGET_X(c, g, i) rom_float(&(g)->X[i])
+#endif
+
 static void update_output(cpg_t *c)
 {
     uint8_t i;
@@ -60,13 +144,16 @@ void cpg_init(cpg_t *c, uint8_t gait)
         c->dx[i] = rom_float(&s->dx[i]);
     }
     c->gait = gait;
+    DRIVE_ON_INIT(c);
     update_output(c);
 }
 
 void cpg_set_gait(cpg_t *c, uint8_t gait)
 {
-    if (gait < CPG_N_GAITS)
+    if (gait < CPG_N_GAITS) {
         c->gait = gait;
+        DRIVE_ON_GAIT(c);
+    }
 }
 
 /* Scratch for the new phases. Static rather than on the stack: a frame over 63
@@ -86,7 +173,7 @@ void cpg_step(cpg_t *c)
      * r, dr, x, dx in place from their own old values -- the same operations on
      * the same operands, so the same bits, with one scratch array instead of five. */
     for (i = 0; i < CPG_N; i++) {
-        float phi_d = rom_float(&g->omega[i]);
+        float phi_d = TARGET_OMEGA(c, g, i);
         for (j = 0; j < CPG_N; j++) {
             /* A zero weight (+0 or -0) adds exactly zero to the sum; skipping its
              * sinf saves about 1,800 AVR cycles and changes no bit of the result. */
@@ -98,8 +185,8 @@ void cpg_step(cpg_t *c)
 
     for (i = 0; i < CPG_N; i++) {
         const float r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
-        const float X = rom_float(&g->X[i]);
-        const float r_dd = ar * ((ar / 4) * (rom_float(&g->R[i]) - r) - dr);
+        const float X = TARGET_X(c, g, i);
+        const float r_dd = ar * ((ar / 4) * (TARGET_R(c, g, i) - r) - dr);
         c->dr[i] = dr + T * r_dd;
         c->r[i] = r + T * dr;
         /* At rest on its target the offset's step is exactly zero (the seed's

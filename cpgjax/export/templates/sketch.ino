@@ -16,6 +16,41 @@ static void write_servos()
         cpg_servo_write_us(i, cpg_servo_us(&cpg, i));
 }
 
+/* The drive input chosen at export (CPG_DRIVE_INPUT, cpg_gaits.h). Analogue: a
+ * potentiometer's wiper on CPG_DRIVE_PIN (its ends on 5 V and GND), read before each
+ * step; the maps are evaluated again only when the reading changes. Serial: 'd' and
+ * then one byte 0..255 sets the drive. Constant: the gait's default drive. */
+#if CPG_DRIVE && CPG_DRIVE_INPUT == CPG_DRIVE_INPUT_ANALOG
+static void read_drive_pin()
+{
+    static int last = -1;
+    const int v = analogRead(CPG_DRIVE_PIN);
+    if (v != last) {
+        last = v;
+        cpg_set_drive(&cpg, cpg_drive_from_input((uint16_t)v));
+    }
+}
+#else
+static void read_drive_pin() {}
+#endif
+
+#if CPG_DRIVE && CPG_DRIVE_INPUT == CPG_DRIVE_INPUT_SERIAL
+/* Whether ch was part of a drive command ('d', then the drive byte). */
+static bool drive_byte(int ch)
+{
+    static bool pending = false;
+    if (pending) {
+        pending = false;
+        cpg_set_drive(&cpg, cpg_drive_from_input((uint16_t)ch));
+        return true;
+    }
+    pending = ch == 'd';
+    return pending;
+}
+#else
+static bool drive_byte(int) { return false; }
+#endif
+
 void setup()
 {
     Serial.begin(115200);
@@ -29,12 +64,13 @@ void loop()
 {
     if (Serial.available() > 0) {
         const int ch = Serial.read();
-        if (ch >= '0' && ch < '0' + CPG_N_GAITS && ch <= '9')
+        if (!drive_byte(ch) && ch >= '0' && ch < '0' + CPG_N_GAITS && ch <= '9')
             cpg_set_gait(&cpg, (uint8_t)(ch - '0'));
     }
     /* Signed difference: micros() wraps every 71 minutes. */
     if ((long)(micros() - next_us) >= 0) {
         next_us += CPG_T_US;
+        read_drive_pin();
         cpg_step(&cpg);
         write_servos();
     }

@@ -9,6 +9,21 @@
 #define OP_INIT 0
 #define OP_SET 1
 #define OP_STEP 2
+#define OP_RAMP 3
+
+#if CPG_DRIVE && defined(CHECK_DRIVES)
+/* One drive per step of the plan's drive ramp (check_plan.h). */
+static const cpg_drive_t drives[] CPG_ROM = CHECK_DRIVES;
+#ifdef __AVR__
+#if CPG_FIXED_POINT
+#define DRIVE_AT(k) ((cpg_drive_t)pgm_read_dword(&drives[k]))
+#else
+#define DRIVE_AT(k) pgm_read_float(&drives[k])
+#endif
+#else
+#define DRIVE_AT(k) (drives[k])
+#endif
+#endif
 
 typedef struct {
     uint8_t op;
@@ -56,7 +71,19 @@ int main(void)
             END();
         } else if (op == OP_SET) {
             cpg_set_gait(&check_state, (uint8_t)arg);
-        } else {
+        }
+#if CPG_DRIVE && defined(CHECK_DRIVES)
+        else if (op == OP_RAMP) {
+            /* Measured with the step: the maps are evaluated whenever the drive changes. */
+            for (k = 0; k < arg; k++) {
+                BEGIN();
+                cpg_set_drive(&check_state, DRIVE_AT(k));
+                cpg_step(&check_state);
+                END();
+            }
+        }
+#endif
+        else {
             n = arg;
             for (k = 0; k < n; k++) {
                 BEGIN();
