@@ -89,7 +89,7 @@ def _plan_drive(manifest: dict, ops, runs, ramp) -> tuple[list, list[dict], str]
         return ops, runs, ""
     cmd = ramp if ramp is not None else drive_c.ramp_command(inp.lo, inp.hi)
     T = manifest["configs"][0].T
-    steps = int(round((cmd.times[-1] + 1.0) / T))
+    steps = round((cmd.times[-1] + 1.0) / T)
     if steps > 65535:
         raise ExportError("the drive ramp must end within 655 s")
     drives = drive_c.firmware_drive(cmd.at(np.arange(steps) * T), manifest["mode"])
@@ -116,9 +116,7 @@ def reference(manifest: dict, runs: list[dict]) -> list[np.ndarray]:
     """float64 theta (steps + 1, N) of every run, from the JAX core."""
     import jax
 
-    from cpgjax import network
-
-    from cpgjax import drive
+    from cpgjax import drive, network
 
     configs = manifest["configs"]
     out = []
@@ -303,25 +301,26 @@ def pulse_steps(pulses: np.ndarray, lines: list[str], T_us: int) -> tuple[np.nda
     return lo, hi
 
 
-def _sketch_params(manifest: dict, cfg):
+def _sketch_params(manifest: dict, cfg, adc: int | None):
     """The params the sketch runs in simavr: with drive maps at its drive, the gait's
-    default (constant or serial input: no byte arrives) or the analogue input's value at
-    0 V (simavr's ADC reads 0 unless driven)."""
+    default (constant or serial input: no byte arrives) or the drive of the analogue
+    input's reading ``adc`` (a constant voltage: read before every step, the same each)."""
     from cpgjax import drive
     from cpgjax.export import drive_c
 
     if cfg.params.drive is None:
         return cfg.params
-    inp = manifest.get("drive_input")
     d = cfg.default_drive
-    if inp is not None and inp.kind == "analog":
-        d = float(drive_c.firmware_drive(inp.drive_at(0), manifest["mode"]))
+    if adc is not None:
+        d = float(drive_c.firmware_drive(manifest["drive_input"].drive_at(adc), manifest["mode"]))
     return drive.at(cfg.params, d)
 
 
-def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: bool = False) -> dict:
+def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: bool = False, adc_mv: int = 2500) -> dict:
     """Run the built sketch in simavr and compare its servo pulses with the JAX rollout,
-    each with the step it shows (:func:`pulse_steps`).
+    each with the step it shows (:func:`pulse_steps`). A drive read from an analogue pin
+    gets ``adc_mv`` millivolts there (the sketch's reading, watched in SRAM, gives the
+    reference's drive: ``sketch_drive_input``, ``sketch_drive``).
 
     With ``traces``, ``result["sketch_trace"]``: (P, 5) array of channel, rise (s
     after the first frame), width (us) and the rows (lo, hi) of the rollout
@@ -341,9 +340,15 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
         return {"sketch_pulses": 0}
     elf = Path(elf)
     watch = [_symbol_like(elf, r"next_us"), _symbol_like(elf, r"^servo_ticks")]
+    inp = manifest.get("drive_input")
+    analog = inp is not None and inp.kind == "analog"
+    extra = []
+    if analog:  # the reading the sketch last mapped (read_drive_pin's static), and the pot's voltage
+        watch.append(_symbol_like(elf, r"read_drive_pin.*last"))
+        extra = [f"%{inp.pin}:{int(adc_mv)}"]
     cycles = int(seconds * F_CPU)
     out = _run([str(tmp / "simpulse"), str(elf), str(cycles), *[_port_bit(s.pin) for s in servos],
-                *[f"@{a}:{n}" for a, n in watch]], "simavr sketch run", tmp).splitlines()
+                *[f"@{a}:{n}" for a, n in watch], *extra], "simavr sketch run", tmp).splitlines()
     pulses = np.array([[int(v) for v in ln.split()] for ln in out if re.match(r"\d+ \d+ \d+$", ln)])
     if len(pulses) == 0:
         raise FirmwareCheckError("the sketch produced no servo pulses in simavr")
@@ -351,8 +356,19 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     T_us = round(cfg.T * 1e6)
     lo, hi = pulse_steps(pulses, out, T_us)
     n_steps = int(hi.max()) + 1
+    adc = None
+    if analog:
+        # Its first change is the startup copy of -1, the next the first step's reading
+        # (written a byte at a time): it must not change after that step.
+        t_read, raw = _events(out, 2)
+        t_clock, clock = _events(out, 0)
+        ticks = np.array([int.from_bytes(c, "little") for c in clock], np.int64)
+        late = t_clock[ticks - ticks[0] >= 2 * T_us]  # from the second step on
+        if len(raw) == 0 or len(late) == 0 or t_read[-1] > late[0]:
+            raise FirmwareCheckError(f"the sketch's reading of A{inp.pin} changed at a constant voltage (or never came)")
+        adc = int.from_bytes(raw[-1], "little", signed=True)
     with jax.enable_x64(True):
-        theta = np.asarray(network.rollout(_sketch_params(manifest, cfg), cfg.init, cfg.T, n_steps).theta)
+        theta = np.asarray(network.rollout(_sketch_params(manifest, cfg, adc), cfg.init, cfg.T, n_steps).theta)
     want = expected_pulses_us(manifest, theta)
     width = pulses[:, 2] / (F_CPU / 1e6)
     errs = [float(np.min(np.abs(w - want[a : b + 1, ch]))) for ch, w, a, b in zip(pulses[:, 0], width, lo, hi)]
@@ -364,6 +380,9 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
         "sketch_frame_ms_max": float(np.max(periods) * 1e3),
         "sketch_pulse_us_range": [float(width.min()), float(width.max())],
     }
+    if analog:
+        result["sketch_drive_input"] = adc
+        result["sketch_drive"] = float(inp.drive_at(adc))
     if traces:
         rise = (pulses[:, 1] - pulses[:, 1].min()) / F_CPU
         result["sketch_trace"] = np.stack([pulses[:, 0], rise, width, lo, hi], axis=1)

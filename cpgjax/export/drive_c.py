@@ -155,10 +155,11 @@ def _q16(v) -> np.ndarray:
 # --------------------------------------------------------------------------- costs
 
 
-# Cycles of one map evaluation per oscillator (avr-gcc 5.4 -Os, simavr), fitted to
-# benchmarks/firmware.py's drive rows and rounded up; the gate adds the most expensive
-# step (a map evaluation and a cpg_step) to the step's estimate.
-COST = {"float": 1900, "float_smooth": 12000, "fixed": 450}
+# Cycles of one map evaluation per oscillator (avr-gcc 5.4 -Os, simavr: a ramp step's
+# cycles less the same gait's constant-drive step, 2,150-2,480 float, 17,000 smooth float
+# (two expf and two logf), 970-980 fixed point), rounded up; the gate adds the most
+# expensive step (a map evaluation and a cpg_step) to the step's estimate.
+COST = {"float": 2600, "float_smooth": 18000, "fixed": 1100}
 
 
 def estimate_cycles(configs, mode: str) -> int:

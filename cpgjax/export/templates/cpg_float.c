@@ -48,15 +48,25 @@ static float wrap_phase(float phi)
  * constant drive then costs the step nothing (it reads the targets instead of the
  * table), and a changing one (a ramp, a potentiometer) one evaluation per change. */
 #if CPG_DRIVE_SMOOTH
-/* w softplus(x / w), without overflow for large |x| / w. */
-static float drive_softplus(float x, float w)
+/* One threshold of the smooth map, x = d - threshold: w softplus(x / w) (the ramp's
+ * part) and sigmoid(-x / w) or sigmoid(x / w) (the gate's), from one expf and one logf
+ * (softplus' = sigmoid: they share e = exp(-|x| / w)). Beyond 16 widths e < 1.2e-7 and
+ * is dropped: the ramp and gate move by less than that, below float32's resolution of
+ * the targets. */
+static float drive_edge(float x, float w, float *sig_neg, float *sig_pos)
 {
-    return x > 0.0f ? x + w * logf(1.0f + expf(-x / w)) : w * logf(1.0f + expf(x / w));
-}
-
-static float drive_sigmoid(float z)
-{
-    return 1.0f / (1.0f + expf(-z));
+    const float z = x / w;
+    float e, inv;
+    if (z > 16.0f || z < -16.0f) {
+        *sig_pos = z > 0.0f ? 1.0f : 0.0f;
+        *sig_neg = 1.0f - *sig_pos;
+        return z > 0.0f ? x : 0.0f;
+    }
+    e = expf(z > 0.0f ? -z : z);
+    inv = 1.0f / (1.0f + e);
+    *sig_pos = z > 0.0f ? inv : e * inv;
+    *sig_neg = z > 0.0f ? e * inv : inv;
+    return (x > 0.0f ? x : 0.0f) + w * logf(1.0f + e);
 }
 #endif
 
@@ -75,8 +85,11 @@ static void drive_targets(cpg_t *c)
         float s, gate = 1.0f;
 #if CPG_DRIVE_SMOOTH
         if (w > 0.0f) {
-            s = (drive_softplus(d - lo, w) - drive_softplus(d - hi, w)) * rom_float(&m->inv_span[i]);
-            gate = (1.0f - off_lo * drive_sigmoid((lo - d) / w)) * (1.0f - off_hi * drive_sigmoid((d - hi) / w));
+            float below, above, unused;
+            const float sp_lo = drive_edge(d - lo, w, &below, &unused);
+            const float sp_hi = drive_edge(d - hi, w, &unused, &above);
+            s = (sp_lo - sp_hi) * rom_float(&m->inv_span[i]);
+            gate = (1.0f - off_lo * below) * (1.0f - off_hi * above);
         } else
 #endif
         {

@@ -2,9 +2,11 @@
  * number of cycles and prints every pulse on the given pins, to check the servo
  * driver and the degrees-to-microseconds mapping of the real sketch.
  *
- * usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...]
+ * usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...] [%CHANNEL:MILLIVOLTS]
  *   PIN: port letter and bit, e.g. B1; ADDR:SIZE: an SRAM range to watch (data
- *   address, as avr-nm prints it less 0x800000), e.g. the sketch's step clock.
+ *   address, as avr-nm prints it less 0x800000), e.g. the sketch's step clock;
+ *   CHANNEL:MILLIVOLTS: a constant voltage on ADC channel 0..7 (AVCC = AREF = 5 V),
+ *   e.g. a potentiometer's wiper.
  * output: one line per pulse: "<pin index> <rise cycle> <width in cycles>", and
  * one line per change of a watched range: "m <range index> <cycle> <hex bytes>".
  */
@@ -15,6 +17,7 @@
 #include <simavr/sim_avr.h>
 #include <simavr/sim_elf.h>
 #include <simavr/avr_ioport.h>
+#include <simavr/avr_adc.h>
 
 #define MAX_PINS 8
 #define MAX_WATCH 4
@@ -61,7 +64,7 @@ int main(int argc, char **argv)
 {
     elf_firmware_t fw;
     int k, n_pins;
-    for (n_pins = 0; 3 + n_pins < argc && argv[3 + n_pins][0] != '@'; n_pins++) {
+    for (n_pins = 0; 3 + n_pins < argc && argv[3 + n_pins][0] != '@' && argv[3 + n_pins][0] != '%'; n_pins++) {
     }
     if (argc < 4 || n_pins > MAX_PINS || argc - 3 - n_pins > MAX_WATCH) {
         fprintf(stderr, "usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...]\n");
@@ -92,6 +95,16 @@ int main(int argc, char **argv)
     }
     for (k = 3 + n_pins; k < argc; k++) {
         unsigned addr, size;
+        if (argv[k][0] == '%') {
+            unsigned ch, mv;
+            if (sscanf(argv[k], "%%%u:%u", &ch, &mv) != 2 || ch > 7 || mv > 5000) {
+                fprintf(stderr, "simpulse: bad ADC input %s\n", argv[k]);
+                return 2;
+            }
+            avr->vcc = avr->avcc = avr->aref = 5000;
+            avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + ch), mv);
+            continue;
+        }
         if (sscanf(argv[k], "@%u:%u", &addr, &size) != 2 || size < 1 || size > MAX_WATCH_BYTES
             || addr + size > avr->ramend + 1U) {
             fprintf(stderr, "simpulse: bad watch %s\n", argv[k]);
