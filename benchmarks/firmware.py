@@ -2,11 +2,13 @@
 update, flash and RAM (avr-size), for the issue's two targets. Appends records to
 benchmarks/results.json.
 
-    python benchmarks/firmware.py
+    python benchmarks/firmware.py            # every case
+    python benchmarks/firmware.py --drive    # the drive-map cases only (issue 12 item 7)
 """
 
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 import tempfile
@@ -46,7 +48,45 @@ def box_corner(job_file: str):
     return params.validate(start.replace(params=jax.tree.map(lambda a: np.asarray(a, float), top), name=job.name.replace("-", "_") + "_corner"))
 
 
+def every_feature_maps(name: str, width: float = 0.0):
+    """The seed's forward gait with maps that use every feature (thresholds apart; omega,
+    R, X rising or falling; switched fully or partly off below or above): the same as
+    tests/test_export_drive.py's."""
+    import numpy as np
+
+    from cpgjax import drive, params
+
+    cfg = gaits.hexapod_gait("forward")
+    p = cfg.params
+    m = drive.DriveMap(d_lo=np.array([1.0, 1.5, 0.8]), d_hi=np.array([2.0, 3.0, 1.2]),
+                       omega_hi=np.asarray(p.omega) * np.array([1.5, 0.7, 1.2]), R_hi=np.array([0.3, 0.1, 0.5]),
+                       X_hi=np.array([0.1, -0.2, 0.0]), off_lo=np.array([0.0, 0.5, 1.0]), off_hi=np.array([1.0, 0.0, 0.25]),
+                       width=np.float64(width))
+    return params.validate(cfg.replace(params=p._replace(drive=m), default_drive=1.2, name=name))
+
+
+def drive_cases() -> list:
+    """Drive maps (issue 12 item 7): the drive gait (3 + hidden q) and a 3-oscillator gait
+    with every map feature, along firmware-check's drive ramp; targets as the plain cases'
+    and the update budget (80,000 cycles: half of T at 16 MHz) for set_drive + step."""
+    return [
+        ("float drive gait (3 + hidden q), pot on A0, drive ramp", [gaits.hexapod_gait("drive")], False, "hexapod3",
+         {"max_err_rad": 1e-4, "cycles_per_step": 80_000}, "analog:A0"),
+        ("fixed drive gait (3 + hidden q), serial byte, drive ramp", [gaits.hexapod_gait("drive")], True, "hexapod3",
+         {"max_err_rad": 3e-3, "cycles_per_step": 40_000}, "serial"),
+        ("float every-feature maps N=3, smooth (width 0.15)", [every_feature_maps("smooth", 0.15)], False, None,
+         {"max_err_rad": 1e-4, "cycles_per_step": 80_000}, "const"),
+        ("float every-feature maps N=3, sharp", [every_feature_maps("sharp")], False, None,
+         {"max_err_rad": 1e-4, "cycles_per_step": 80_000}, "const"),
+        ("fixed every-feature maps N=3, sharp", [every_feature_maps("sharp")], True, None,
+         {"max_err_rad": 3e-3, "cycles_per_step": 40_000}, "const"),
+    ]
+
+
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--drive", action="store_true", help="only the drive-map cases")
+    args = ap.parse_args()
     # dim_sweep's hidden-oscillator levels (issue 15): 5 oscillators fit float's budget;
     # 8 need about 165,000 cycles in float (exporter.estimate_cycles, more than the whole
     # 10 ms update at 16 MHz), so the exporter asks for fixed point and they run there.
@@ -54,7 +94,7 @@ def main() -> None:
                "hexapod3", {"max_err_rad": 1e-4, "cycles_per_step": 80_000}),
               ("fixed hexapod + 5 hidden (hexapod-hidden-131, box corner)", [box_corner("optimize/hexapod-hidden-131.toml")], True,
                "hexapod3", {"max_err_rad": 3e-3, "cycles_per_step": 80_000})]
-    cases = [
+    cases = [] if args.drive else [
         # The hexapod with its registry's servo map (signs, MJCF clamps), as `cpgjax export` writes it.
         ("float hexapod, 5 seed gaits", [gaits.hexapod_gait(g) for g in gaits.GAITS], False, "hexapod3",
          {"max_err_rad": 1e-4, "cycles_per_step": 25_000, "flash_bytes": 8192, "ram_bytes": 512}),
@@ -62,15 +102,23 @@ def main() -> None:
          {"max_err_rad": 3e-3, "cycles_per_step": 40_000}),
         *hidden,
     ]
+    cases = [(*c, None) for c in cases] + drive_cases()
     records = []
     with tempfile.TemporaryDirectory() as tmp:
-        for k, (label, configs, fixed_point, robot, target) in enumerate(cases):
+        for k, (label, configs, fixed_point, robot, target, drive_input) in enumerate(cases):
             out = Path(tmp) / f"{'fx' if fixed_point else 'fl'}{k}"
-            export(configs, out, fixed_point=fixed_point, robot=robot)
-            r = firmware_check(out)
+            export(configs, out, fixed_point=fixed_point, robot=robot, drive_input=drive_input)
+            r = firmware_check(out, traces=drive_input is not None)
             rec = {"benchmark": "firmware", "case": label, "mode": r["mode"], "n": r["n"], "gaits": r["gaits"],
                    "steps": r["steps"], "robot": robot, "toolchain": _avr_gcc_version(), "flags": "-Os", "target": target}
             rec.update({k: r[k] for k in KEYS if k in r})
+            if drive_input is not None:
+                # The ramp's steps run cpg_set_drive and cpg_step together; the gait runs
+                # hold the default drive (the step alone): the difference is the maps' cost.
+                cycles = r.pop("traces")["avr_cycles"]
+                rec.update(drive_input=drive_input, drive_ramp=r["drive_ramp"], avr_cycles_per_step_ramp=r["avr_cycles_per_step_ramp"],
+                           avr_cycles_per_step_const_drive=int(max(c.max() for c in cycles[:-1])),
+                           avr_max_err_rad_ramp=r["avr_max_err_rad_per_run"][-1], sketch_drive=r.get("sketch_drive"))
             rec["meets_target"] = bool(
                 r["avr_max_err_rad"] < target["max_err_rad"] and r["avr_cycles_per_step"] < target["cycles_per_step"]
                 and r["flash_bytes"] < target.get("flash_bytes", 1 << 30) and r["ram_bytes"] < target.get("ram_bytes", 1 << 30)

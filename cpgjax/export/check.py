@@ -127,7 +127,10 @@ def reference(manifest: dict, runs: list[dict]) -> list[np.ndarray]:
                 traj = network.simulate(first, run["steps"] * first.T, drive=run["drive"])
             elif run["kind"] == "gait":
                 # Drive maps run at the gait's default drive (cpg_init's).
-                traj = _rollout(drive.at(first.params, first.default_drive), first.init, first.T, run["steps"])
+                p = first.params
+                if getattr(p, "drive", None) is not None:  # only the phase model has drive maps
+                    p = drive.at(p, first.default_drive)
+                traj = _rollout(p, first.init, first.T, run["steps"])
             else:
                 seg = run["segment"]
                 switches = [network.Switch(k * seg * first.T, configs[g].params) for k, g in enumerate(run["gaits"]) if k]
@@ -308,7 +311,7 @@ def _sketch_params(manifest: dict, cfg, adc: int | None):
     from cpgjax import drive
     from cpgjax.export import drive_c
 
-    if cfg.params.drive is None:
+    if getattr(cfg.params, "drive", None) is None:  # only the phase model has drive maps
         return cfg.params
     d = cfg.default_drive
     if adc is not None:
