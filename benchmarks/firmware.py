@@ -80,12 +80,16 @@ def drive_cases() -> list:
          {"max_err_rad": 1e-4, "cycles_per_step": 80_000}, "const"),
         ("fixed every-feature maps N=3, sharp", [every_feature_maps("sharp")], True, None,
          {"max_err_rad": 3e-3, "cycles_per_step": 40_000}, "const"),
+        # Ijspeert's network with its maps (limbs off above d = 3): too slow in float.
+        ("fixed salamander N=20 with drive maps, pot on A0", [networks.salamander_drive()], True, None,
+         {"max_err_rad": 3e-3, "cycles_per_step": 80_000}, "analog:A0"),
     ]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drive", action="store_true", help="only the drive-map cases")
+    ap.add_argument("--only", metavar="TEXT", help="only the cases whose label contains TEXT")
     args = ap.parse_args()
     # dim_sweep's hidden-oscillator levels (issue 15): 5 oscillators fit float's budget;
     # 8 need about 165,000 cycles in float (exporter.estimate_cycles, more than the whole
@@ -102,7 +106,7 @@ def main() -> None:
          {"max_err_rad": 3e-3, "cycles_per_step": 40_000}),
         *hidden,
     ]
-    cases = [(*c, None) for c in cases] + drive_cases()
+    cases = [c for c in [(*c, None) for c in cases] + drive_cases() if args.only is None or args.only in c[0]]
     records = []
     with tempfile.TemporaryDirectory() as tmp:
         for k, (label, configs, fixed_point, robot, target, drive_input) in enumerate(cases):

@@ -326,12 +326,17 @@ def test_jobs_refuse_drive_fields_without_maps_and_unordered_thresholds(tmp_path
         _job(tmp_path, '[[vary]]\nparam = "off_hi"\nbounds = [0, 2]\n')
 
 
-def test_exporter_refuses_drive_maps_that_change_with_the_drive(tmp_path):
+def test_exporter_writes_drive_maps_in_fixed_point_for_the_salamander(tmp_path):
+    """Ijspeert's network with its maps: too slow in float (20 oscillators), written in
+    fixed point with the maps in the header (tests/test_export_drive.py runs the firmware)."""
     from cpgjax.export import export
 
-    with pytest.raises(ExportError, match=r"^gait 'sal': drive maps are not exported yet$"):
+    with pytest.raises(ExportError, match=r"^network of 20 oscillators .* in float mode, over the budget .*; try --fixed-point$"):
         export([networks.salamander_drive()], tmp_path / "fw", names=["sal"])
     assert not (tmp_path / "fw").exists()
+    export([networks.salamander_drive()], tmp_path / "fx", names=["sal"], fixed_point=True)
+    header = (tmp_path / "fx" / "cpg_gaits.h").read_text()
+    assert "#define CPG_DRIVE 1" in header and "cpg_drive_maps[CPG_N_GAITS]" in header
 
 
 # --------------------------------------------------------------------------- CLI

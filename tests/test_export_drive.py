@@ -83,7 +83,7 @@ def test_sketch_reads_the_potentiometer_in_simavr(drive_float):
     at that drive (at drive 1, the gait's default, they would be off by far more)."""
     _, r = drive_float
     assert r["sketch_drive_input"] == 511
-    assert abs(r["sketch_drive"] - (1 + 511 / 1023)) < 1e-12
+    assert abs(r["sketch_drive"] - (1 + 511 / 1023)) < 1e-6
     assert r["sketch_pulses"] >= 3 * 95
     assert r["sketch_servo_max_err_us"] < 1.5
     assert r["sketch_flash_bytes"] < 28_672 and r["sketch_ram_bytes"] < 1024
@@ -99,6 +99,25 @@ def test_drive_gait_fixed_point_ramp_bit_identical(drive_fixed):
     assert "sketch" not in r and r["sketch_servo_max_err_us"] < 1.5
     assert "#define CPG_DRIVE_INPUT 2 /* serial */" in (out / "cpg_gaits.h").read_text()
     assert load_manifest(out)["drive"] == {"input": "serial", "range": [1.0, 2.0], "input_max": 255}
+
+
+@pytest.mark.parametrize("which", ["drive_float", "drive_fixed"])
+def test_input_map_on_the_host_is_the_reference_drive(which, request, tmp_path):
+    """cpg_drive_from_input for every ADC reading (float) or byte (fixed point) is the drive
+    the checks' reference uses, exactly; the ends are the range's to 1e-4."""
+    out, _ = request.getfixturevalue(which)
+    inp = load_manifest(out)["drive_input"]
+    src = tmp_path / "map.c"
+    src.write_text('#include "cpg.h"\n#include <stdio.h>\nint main(void) { unsigned v; for (v = 0; v <= CPG_DRIVE_INPUT_MAX; v++)'
+                   ' printf("%.9g\\n", (double)cpg_drive_from_input((uint16_t)v)'
+                   + (" / 65536.0" if which == "drive_fixed" else "") + '); return 0; }\n')
+    exe = tmp_path / "map"
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off", "-I", str(out), str(src),
+                    str(out / "cpg.c"), "-lm", "-o", str(exe)], check=True)
+    got = np.array(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split(), float)
+    want = drive_c.input_drive(inp, np.arange(inp.input_max + 1), "fixed" if which == "drive_fixed" else "float")
+    np.testing.assert_allclose(got, want, rtol=1e-8, atol=0)
+    assert got[0] == 1.0 and abs(got[-1] - 2.0) < 1e-4
 
 
 def test_every_map_feature_float_smooth_and_fixed(maps_checks):

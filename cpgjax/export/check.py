@@ -315,7 +315,7 @@ def _sketch_params(manifest: dict, cfg, adc: int | None):
         return cfg.params
     d = cfg.default_drive
     if adc is not None:
-        d = float(drive_c.firmware_drive(manifest["drive_input"].drive_at(adc), manifest["mode"]))
+        d = float(drive_c.input_drive(manifest["drive_input"], adc, manifest["mode"]))
     return drive.at(cfg.params, d)
 
 
@@ -332,6 +332,7 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     import jax
 
     from cpgjax import network
+    from cpgjax.export import drive_c
 
     gcc = _tool("gcc", "gcc")
     cflags = _run([_tool("pkg-config", "pkg-config"), "--cflags", "--libs", "simavr"], "pkg-config simavr", tmp).split()
@@ -385,7 +386,7 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     }
     if analog:
         result["sketch_drive_input"] = adc
-        result["sketch_drive"] = float(inp.drive_at(adc))
+        result["sketch_drive"] = float(drive_c.input_drive(inp, adc, manifest["mode"]))
     if traces:
         rise = (pulses[:, 1] - pulses[:, 1].min()) / F_CPU
         result["sketch_trace"] = np.stack([pulses[:, 0], rise, width, lo, hi], axis=1)

@@ -55,11 +55,6 @@ class DriveInput:
     def input_max(self) -> int:
         return INPUT_MAX[self.kind]
 
-    def drive_at(self, value) -> np.ndarray:
-        """The drive (float64) the sketch maps an input value to, before rounding to the
-        firmware's format: linear from lo at 0 to hi at the input's top value."""
-        return self.lo + (self.hi - self.lo) * np.asarray(value, float) / self.input_max
-
 
 def parse_input(text: str | None, drive_range: str | None = None) -> DriveInput:
     """``--drive-input`` (const, analog:A0 .. analog:A5, serial) and ``--drive-range LO,HI``.
@@ -190,11 +185,12 @@ def header(configs, names, mode: str, inp: DriveInput | None) -> tuple[str, str]
     if inp is None:
         return "/* No drive maps: omega, R and X are the gait table's. */\n#define CPG_DRIVE 0\n#define CPG_DRIVE_INPUT 0", ""
     kind = KINDS.index(inp.kind)
-    lo, step = inp.lo, (inp.hi - inp.lo) / inp.input_max
     if mode == "fixed":
-        lo_lit, step_lit = _c.int_literal(int(_q16(lo)), 32, True), _c.int_literal(int(_q16(step)), 32, True)
+        lo_q, step_q = _input_map_fixed(inp)
+        lo_lit, step_lit = _c.int_literal(lo_q, 32, True), _c.int_literal(step_q >> 8, 32, True)
+        frac = f"\n#define CPG_DRIVE_STEP_FRAC {step_q & 255}U /* 1/256ths of CPG_DRIVE_STEP's unit, times v: the range's top within 1e-4 */"
     else:
-        lo_lit, step_lit = _c.float32(lo), _c.float32(step)
+        lo_lit, step_lit, frac = _c.float32(inp.lo), _c.float32((inp.hi - inp.lo) / inp.input_max), ""
     defines = f"""/* Drive maps (cpgjax/drive.py): omega, R, X of every oscillator from one drive, computed
  * when the drive or the gait changes (cpg_set_drive). The sketch's drive input: 0 constant
  * (the gait's default), 1 analogue pin CPG_DRIVE_PIN, 2 serial ('d' then a byte); an input
@@ -209,7 +205,7 @@ def header(configs, names, mode: str, inp: DriveInput | None) -> tuple[str, str]
 #define CPG_DRIVE_PIN {'A' + str(inp.pin) if inp.kind == 'analog' else 'A0'}
 #define CPG_DRIVE_INPUT_MAX {inp.input_max}U
 #define CPG_DRIVE_LO {lo_lit}
-#define CPG_DRIVE_STEP {step_lit}"""
+#define CPG_DRIVE_STEP {step_lit}{frac}"""
     if mode == "fixed":
         return defines + "\n" + _FIXED_TYPES, _fixed_data(configs, names)
     return defines + "\n" + _FLOAT_TYPES, _float_data(configs, names)
@@ -242,6 +238,22 @@ typedef struct {
     uint16_t keep_lo[CPG_N];   /* 1 - off_lo below d_lo, Q15 (32768: nothing off) */
     uint16_t keep_hi[CPG_N];   /* 1 - off_hi above d_hi */
 } cpg_drive_map_t;"""
+
+
+def _input_map_fixed(inp: DriveInput) -> tuple[int, int]:
+    """Q16 low end and the Q24 drive per input unit of the fixed-point input map."""
+    return int(_q16(inp.lo)), int(np.round((inp.hi - inp.lo) / inp.input_max * 2.0**24))
+
+
+def input_drive(inp: DriveInput, value, mode: str) -> np.ndarray:
+    """The drive (float64) the firmware's ``cpg_drive_from_input`` gives for an input
+    value, with the firmware's own arithmetic (float32, or Q16 with a Q24 step)."""
+    v = np.asarray(value, np.int64)
+    if mode == "fixed":
+        lo_q, step_q = _input_map_fixed(inp)
+        return (lo_q + (step_q >> 8) * v + (((step_q & 255) * v) >> 8)) / 2.0**Q_DRIVE
+    step = np.float32((inp.hi - inp.lo) / inp.input_max)
+    return (np.float32(inp.lo) + step * v.astype(np.float32)).astype(np.float64)
 
 
 def _float_data(configs, names) -> str:

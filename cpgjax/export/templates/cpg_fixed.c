@@ -161,7 +161,7 @@ cpg_drive_t cpg_drive_from_input(uint16_t v)
 {
     if (v > CPG_DRIVE_INPUT_MAX)
         v = CPG_DRIVE_INPUT_MAX;
-    return CPG_DRIVE_LO + CPG_DRIVE_STEP * (int32_t)v;
+    return CPG_DRIVE_LO + CPG_DRIVE_STEP * (int32_t)v + (int32_t)((CPG_DRIVE_STEP_FRAC * (uint32_t)v) >> 8);
 }
 
 /* cpg_init starts at the gait's default drive; cpg_set_gait keeps the drive. */
