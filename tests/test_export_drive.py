@@ -56,8 +56,9 @@ def maps_checks(tmp_path_factory):
     out = {}
     for mode, cfgs in (("float", [_maps("smooth", width=0.15), _maps("sharp", shift=0.3)]),
                        ("fixed", [_maps("sharp"), _maps("later", shift=0.3)])):
-        export(cfgs, base / mode, fixed_point=mode == "fixed")
-        out[mode] = firmware_check(base / mode, steps=200, switch_steps=100, sketch=False)
+        # float: the sketch too, with the serial input ('d' and a byte a third into its run)
+        export(cfgs, base / mode, fixed_point=mode == "fixed", drive_input="serial" if mode == "float" else None)
+        out[mode] = firmware_check(base / mode, steps=200, switch_steps=100, sketch=mode == "float", sketch_seconds=1.5)
     return out
 
 
@@ -95,8 +96,14 @@ def test_drive_gait_fixed_point_ramp_bit_identical(drive_fixed):
     assert r["host_max_err_rad"] < FIXED_TOL and r["avr_max_err_rad_per_run"][1] < FIXED_TOL
     assert r["host_avr_max_diff_rad"] == 0.0  # the maps are integer too
     assert r["fits_budget"] and r["avr_cycles_per_step_ramp"] < 40_000
-    # serial input: the sketch builds, and with no byte sent runs at the gait's default drive
+    # serial input: simavr sends 'd' and byte 200 a third into the sketch's run; its pulses
+    # follow the rollout at the default drive, then at the byte's from the step after
     assert "sketch" not in r and r["sketch_servo_max_err_us"] < 1.5
+    # Q16: 1 + 200 * (2^24 / 255 = 65793 in Q24: 257 + 1/256 in Q16) = 116936 / 2^16, within 1e-4 of 1 + 200 / 255
+    assert r["sketch_drive"] == drive_c.input_drive(load_manifest(out)["drive_input"], 200, "fixed") == 116936 / 65536
+    assert abs(r["sketch_drive"] - (1 + 200 / 255)) < 1e-4
+    cmd = drive.parse(r["sketch_drive_command"])
+    assert cmd.values[:2] == (1.0, 1.0) and abs(cmd.values[2] - r["sketch_drive"]) < 1e-4 and 0.3 < cmd.times[1] < 0.6
     assert "#define CPG_DRIVE_INPUT 2 /* serial */" in (out / "cpg_gaits.h").read_text()
     assert load_manifest(out)["drive"] == {"input": "serial", "range": [1.0, 2.0], "input_max": 255}
 
@@ -128,6 +135,9 @@ def test_every_map_feature_float_smooth_and_fixed(maps_checks):
         assert r["host_max_err_rad"] < tol and r["avr_max_err_rad"] < tol, (mode, r["avr_max_err_rad_per_run"])
         assert r["fits_budget"], mode
     assert maps_checks["fixed"]["host_avr_max_diff_rad"] == 0.0
+    sk = maps_checks["float"]
+    assert sk["sketch_drive"] == float(np.float32(0.8) + np.float32(2.5 / 255) * np.float32(200))  # float32, as the C
+    assert sk["sketch_servo_max_err_us"] < 1.5 and sk["sketch_pulses"] >= 3 * 70
     assert maps_checks["float"]["host_avr_max_diff_rad"] < 1e-5
 
 

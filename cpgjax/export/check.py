@@ -319,11 +319,42 @@ def _sketch_params(manifest: dict, cfg, adc: int | None):
     return drive.at(cfg.params, d)
 
 
+SERIAL_DRIVE_BYTE = 200  # the drive byte the sketch check sends after 'd'
+
+
+def _serial_drive_command(manifest: dict, cfg, out: list[str], T_us: int):
+    """The drive schedule the sketch ran after 'd' and SERIAL_DRIVE_BYTE: the default,
+    then from the first step after the watched cpg_t.drive changed, the byte's drive."""
+    from cpgjax import drive
+    from cpgjax.export import drive_c
+
+    d1 = float(drive_c.input_drive(manifest["drive_input"], SERIAL_DRIVE_BYTE, manifest["mode"]))
+    t_set, raw = _events(out, 2)
+    final = None
+    if raw and manifest["mode"] == "fixed":
+        final = int.from_bytes(raw[-1], "little", signed=True) / 2.0**16
+    elif raw:
+        final = float(np.frombuffer(raw[-1], "<f4")[0])
+    if final != d1:
+        raise FirmwareCheckError(f"the sketch's drive after the serial command is {final}, expected {d1}")
+    t_clock, clock = _events(out, 0)
+    ticks = np.array([int.from_bytes(c, "little") for c in clock], np.int64)
+    after = np.flatnonzero(t_clock > t_set[-1])
+    if len(after) == 0:
+        raise FirmwareCheckError("the sketch ran no step after the serial drive command")
+    burst = after[t_clock[after] <= t_clock[after[0]] + 50]  # next_us is written a byte at a time
+    j = int((ticks[burst[-1]] - ticks[0]) // T_us)  # the first step at the new drive makes row j
+    T = cfg.T
+    return drive.command([0.0, (j - 1.5) * T, (j - 1.25) * T], [cfg.default_drive, cfg.default_drive, d1]), d1
+
+
 def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: bool = False, adc_mv: int = 2500) -> dict:
     """Run the built sketch in simavr and compare its servo pulses with the JAX rollout,
     each with the step it shows (:func:`pulse_steps`). A drive read from an analogue pin
     gets ``adc_mv`` millivolts there (the sketch's reading, watched in SRAM, gives the
-    reference's drive: ``sketch_drive_input``, ``sketch_drive``).
+    reference's drive: ``sketch_drive_input``, ``sketch_drive``); a serial drive input
+    gets 'd' and SERIAL_DRIVE_BYTE a third into the run (the reference switches drive at
+    the step after the sketch's cpg_t.drive changed, watched in SRAM).
 
     With ``traces``, ``result["sketch_trace"]``: (P, 5) array of channel, rise (s
     after the first frame), width (us) and the rows (lo, hi) of the rollout
@@ -346,17 +377,21 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     watch = [_symbol_like(elf, r"next_us"), _symbol_like(elf, r"^servo_ticks")]
     inp = manifest.get("drive_input")
     analog = inp is not None and inp.kind == "analog"
+    serial = inp is not None and inp.kind == "serial"
+    cfg = manifest["configs"][0]
+    cycles = int(seconds * F_CPU)
     extra = []
     if analog:  # the reading the sketch last mapped (read_drive_pin's static), and the pot's voltage
         watch.append(_symbol_like(elf, r"read_drive_pin.*last"))
         extra = [f"%{inp.pin}:{int(adc_mv)}"]
-    cycles = int(seconds * F_CPU)
+    if serial:  # cpg_t.drive (after phi, r, dr, x, dx, theta and the gait byte; AVR packs), and the command
+        watch.append((_symbol_like(elf, r"(^|L3)cpg$")[0] + 4 * (THETA_WORD["phase"] + 1) * cfg.n + 1, 4))
+        extra = [f"^{cycles // 3}:{ord('d'):02x}{SERIAL_DRIVE_BYTE:02x}"]
     out = _run([str(tmp / "simpulse"), str(elf), str(cycles), *[_port_bit(s.pin) for s in servos],
                 *[f"@{a}:{n}" for a, n in watch], *extra], "simavr sketch run", tmp).splitlines()
     pulses = np.array([[int(v) for v in ln.split()] for ln in out if re.match(r"\d+ \d+ \d+$", ln)])
     if len(pulses) == 0:
         raise FirmwareCheckError("the sketch produced no servo pulses in simavr")
-    cfg = manifest["configs"][0]
     T_us = round(cfg.T * 1e6)
     lo, hi = pulse_steps(pulses, out, T_us)
     n_steps = int(hi.max()) + 1
@@ -371,8 +406,13 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
         if len(raw) == 0 or len(late) == 0 or t_read[-1] > late[0]:
             raise FirmwareCheckError(f"the sketch's reading of A{inp.pin} changed at a constant voltage (or never came)")
         adc = int.from_bytes(raw[-1], "little", signed=True)
+    if serial:
+        cmd, d1 = _serial_drive_command(manifest, cfg, out, T_us)
     with jax.enable_x64(True):
-        theta = np.asarray(network.rollout(_sketch_params(manifest, cfg, adc), cfg.init, cfg.T, n_steps).theta)
+        if serial:
+            theta = np.asarray(network.simulate(cfg, n_steps * cfg.T, drive=cmd).theta)
+        else:
+            theta = np.asarray(network.rollout(_sketch_params(manifest, cfg, adc), cfg.init, cfg.T, n_steps).theta)
     want = expected_pulses_us(manifest, theta)
     width = pulses[:, 2] / (F_CPU / 1e6)
     errs = [float(np.min(np.abs(w - want[a : b + 1, ch]))) for ch, w, a, b in zip(pulses[:, 0], width, lo, hi)]
@@ -387,6 +427,8 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     if analog:
         result["sketch_drive_input"] = adc
         result["sketch_drive"] = float(drive_c.input_drive(inp, adc, manifest["mode"]))
+    if serial:
+        result["sketch_drive"], result["sketch_drive_command"] = d1, str(cmd)
     if traces:
         rise = (pulses[:, 1] - pulses[:, 1].min()) / F_CPU
         result["sketch_trace"] = np.stack([pulses[:, 0], rise, width, lo, hi], axis=1)

@@ -2,11 +2,12 @@
  * number of cycles and prints every pulse on the given pins, to check the servo
  * driver and the degrees-to-microseconds mapping of the real sketch.
  *
- * usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...] [%CHANNEL:MILLIVOLTS]
+ * usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...] [%CHANNEL:MILLIVOLTS] [^CYCLE:HEXBYTES]
  *   PIN: port letter and bit, e.g. B1; ADDR:SIZE: an SRAM range to watch (data
  *   address, as avr-nm prints it less 0x800000), e.g. the sketch's step clock;
  *   CHANNEL:MILLIVOLTS: a constant voltage on ADC channel 0..7 (AVCC = AREF = 5 V),
- *   e.g. a potentiometer's wiper.
+ *   e.g. a potentiometer's wiper; CYCLE:HEXBYTES: bytes (up to 8) sent to UART0 once
+ *   the run reaches that cycle, e.g. a serial command.
  * output: one line per pulse: "<pin index> <rise cycle> <width in cycles>", and
  * one line per change of a watched range: "m <range index> <cycle> <hex bytes>".
  */
@@ -18,6 +19,7 @@
 #include <simavr/sim_elf.h>
 #include <simavr/avr_ioport.h>
 #include <simavr/avr_adc.h>
+#include <simavr/avr_uart.h>
 
 #define MAX_PINS 8
 #define MAX_WATCH 4
@@ -64,9 +66,13 @@ int main(int argc, char **argv)
 {
     elf_firmware_t fw;
     int k, n_pins;
-    for (n_pins = 0; 3 + n_pins < argc && argv[3 + n_pins][0] != '@' && argv[3 + n_pins][0] != '%'; n_pins++) {
+    unsigned long long send_at = 0;
+    unsigned char send[8];
+    unsigned n_send = 0;
+    for (n_pins = 0; 3 + n_pins < argc && argv[3 + n_pins][0] != '@' && argv[3 + n_pins][0] != '%' && argv[3 + n_pins][0] != '^';
+         n_pins++) {
     }
-    if (argc < 4 || n_pins > MAX_PINS || argc - 3 - n_pins > MAX_WATCH) {
+    if (argc < 4 || n_pins > MAX_PINS || argc - 3 - n_pins > MAX_WATCH + 2) {
         fprintf(stderr, "usage: simpulse FIRMWARE.elf CYCLES PIN... [@ADDR:SIZE...]\n");
         return 2;
     }
@@ -95,6 +101,19 @@ int main(int argc, char **argv)
     }
     for (k = 3 + n_pins; k < argc; k++) {
         unsigned addr, size;
+        if (argv[k][0] == '^') {
+            const char *hex = strchr(argv[k], ':');
+            if (sscanf(argv[k], "^%llu:", &send_at) != 1 || !hex || strlen(hex + 1) % 2 || strlen(hex + 1) > 16) {
+                fprintf(stderr, "simpulse: bad UART input %s\n", argv[k]);
+                return 2;
+            }
+            for (n_send = 0; hex[1 + 2 * n_send]; n_send++) {
+                unsigned b;
+                sscanf(hex + 1 + 2 * n_send, "%2x", &b);
+                send[n_send] = (unsigned char)b;
+            }
+            continue;
+        }
         if (argv[k][0] == '%') {
             unsigned ch, mv;
             if (sscanf(argv[k], "%%%u:%u", &ch, &mv) != 2 || ch > 7 || mv > 5000) {
@@ -105,7 +124,7 @@ int main(int argc, char **argv)
             avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + ch), mv);
             continue;
         }
-        if (sscanf(argv[k], "@%u:%u", &addr, &size) != 2 || size < 1 || size > MAX_WATCH_BYTES
+        if (n_watch >= MAX_WATCH || sscanf(argv[k], "@%u:%u", &addr, &size) != 2 || size < 1 || size > MAX_WATCH_BYTES
             || addr + size > avr->ramend + 1U) {
             fprintf(stderr, "simpulse: bad watch %s\n", argv[k]);
             return 2;
@@ -119,6 +138,12 @@ int main(int argc, char **argv)
         int state = avr_run(avr);
         if (n_watch)
             poll_watches();
+        if (n_send && avr->cycle >= send_at) {
+            unsigned b;
+            for (b = 0; b < n_send; b++)
+                avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT), send[b]);
+            n_send = 0;
+        }
         if (state == cpu_Done || state == cpu_Crashed) {
             fprintf(stderr, "simpulse: firmware stopped at cycle %llu\n", (unsigned long long)avr->cycle);
             return 3;
