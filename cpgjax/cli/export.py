@@ -23,7 +23,7 @@ def add_parser(sub):
     from cpgjax import robots
 
     p = sub.add_parser("export", help="write a C header, the C update and an Arduino sketch for one or more gaits")
-    p.add_argument("params", nargs="+", metavar="PARAMS.json", help="params files (cpgjax.params/1), one gait each; the first starts the sketch")
+    p.add_argument("params", nargs="+", metavar="PARAMS.json", help="params files (cpgjax.params/1, or /2 with drive maps), one gait each; the first starts the sketch")
     p.add_argument("--out", required=True, metavar="DIR", help="sketch folder to write (the sketch is DIR/DIR.ino)")
     p.add_argument("--robot", default="hexapod3", metavar="NAME",
                    help=f"registry robot whose servo signs, offsets and joint ranges the board applies, as the simulator does "
