@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from cpgjax.errors import ExportError
+from cpgjax.export import feedback_c
 from cpgjax.export.exporter import F_CPU, TIME_BUDGET_FRACTION, load_manifest
 
 HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffp-contract=off", "-O2"]
@@ -114,8 +115,8 @@ def reference(manifest: dict, runs: list[dict]) -> list[np.ndarray]:
 
 # Where theta sits in cpg_t (cpg.h), in 4-byte words per oscillator: after phi, r, dr,
 # x, dx (phase model, float or fixed point), x, y (Hopf), u1, u2, v1, v2 (Matsuoka), phi
-# (Kuramoto) or v, a (leaky).
-THETA_WORD = {"phase": 5, "hopf": 2, "matsuoka": 4, "kuramoto": 1, "leaky": 2}
+# (Kuramoto), v, a (leaky) or x, y (Rulkov).
+THETA_WORD = {"phase": 5, "hopf": 2, "matsuoka": 4, "kuramoto": 1, "leaky": 2, "rulkov": 2}
 
 
 def _decode(lines: list[str], n: int, fixed: bool, model: str = "phase") -> tuple[np.ndarray, np.ndarray]:
@@ -129,6 +130,41 @@ def _decode(lines: list[str], n: int, fixed: bool, model: str = "phase") -> tupl
     else:
         theta = block.view("<f4").astype(np.float64)
     return cycles, theta
+
+
+# Discrete maps (their own step rule, no ODE): Rulkov's map is chaotic in its spiking
+# and bursting regimes, so a float32 trajectory leaves the float64 one after 10-300
+# iterations (docs/firmware.md), whatever the C does. For them the check also applies
+# the JAX map (float64) to every state the firmware reported and compares the next
+# report with it: the error of one step, which chaos cannot amplify.
+MAP_MODELS = ("rulkov",)
+
+
+def map_step_err(configs, runs, raw_lines: list[str], n: int) -> float:
+    """Largest |firmware state after a step - JAX map of the firmware's state before it|
+    over all steps, fields and units (the state's first words: Rulkov's x, y)."""
+    import jax
+    import jax.numpy as jnp
+
+    from cpgjax.oscillators import MODELS
+
+    m = MODELS[configs[0].model]
+    fields = m.State._fields
+    raw = np.stack([np.frombuffer(bytes.fromhex(ln.split()[1]), np.uint8) for ln in raw_lines])
+    words = raw[:, : 4 * len(fields) * n].copy().view("<f4").astype(np.float64).reshape(len(raw), len(fields), n)
+    worst, k = 0.0, 0
+    with jax.enable_x64(True):
+        for run in runs:
+            block = words[k : k + run["steps"] + 1]
+            k += run["steps"] + 1
+            seg = run.get("segment", run["steps"])
+            for start in range(0, run["steps"], seg):
+                cfg = configs[run["gaits"][start // seg]]
+                before = m.State(*(jnp.asarray(block[start : start + seg, f]) for f in range(len(fields))))
+                after = jax.vmap(lambda s, p=cfg.params: m.step(jax.tree.map(jnp.asarray, p), s))(before)
+                want = np.stack([np.asarray(a) for a in after], axis=1)
+                worst = max(worst, float(np.abs(block[start + 1 : start + seg + 1] - want).max()))
+    return worst
 
 
 def _split(values: np.ndarray, runs: list[dict]) -> list[np.ndarray]:
@@ -309,8 +345,14 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
     T_us = round(cfg.T * 1e6)
     lo, hi = pulse_steps(pulses, out, T_us)
     n_steps = int(hi.max()) + 1
-    with jax.enable_x64(True):
-        theta = np.asarray(network.rollout(cfg.params, cfg.init, cfg.T, n_steps).theta)
+    if feedback_c.channels(manifest["configs"]):
+        # The sketch reads its sensors from simavr's idle pins: analogRead 0, digital
+        # pins low (high with the pull-up); the reference is fed those readings.
+        idle = np.array([[w.reading(1 if (not w.analog and w.pullup) else 0) for w in feedback_c.manifest_wiring(manifest)]])
+        theta = feedback_c.reference(manifest["configs"], [{"kind": "gait", "gaits": [0], "steps": n_steps}], idle)[0]
+    else:
+        with jax.enable_x64(True):
+            theta = np.asarray(network.rollout(cfg.params, cfg.init, cfg.T, n_steps).theta)
     want = expected_pulses_us(manifest, theta)
     width = pulses[:, 2] / (F_CPU / 1e6)
     errs = [float(np.min(np.abs(w - want[a : b + 1, ch]))) for ch, w, a, b in zip(pulses[:, 0], width, lo, hi)]
@@ -329,7 +371,8 @@ def run_sketch(manifest: dict, elf: Path, tmp: Path, seconds: float, traces: boo
 
 
 def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: bool = True, sketch: bool = True,
-                   sketch_seconds: float = 3.0, keep: str | None = None, traces: bool = False) -> dict:
+                   sketch_seconds: float = 3.0, keep: str | None = None, traces: bool = False,
+                   sensor_trace=None) -> dict:
     """Build and run an export folder; return the figures as a dict (JSON-ready).
 
     With ``traces``, also ``result["traces"]``: numpy arrays per run (not JSON), for
@@ -337,6 +380,11 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
     ``cpg_init``), ``host`` and (with ``avr``) ``avr`` theta of the same shape, and
     ``avr_cycles`` ((steps,) cycles of each ``cpg_step`` in simavr); and (with the
     sketch run) ``result["sketch_trace"]`` (:func:`run_sketch`).
+
+    With feedback terms, every step of the plan is fed a row of ``sensor_trace``
+    ((rows, channels) readings in cpgjax's units, e.g. recorded from a closed-loop
+    rollout; default :func:`feedback_c.synthetic_trace`), row ``k % rows`` at the
+    plan's k-th step, in C as in the JAX reference (``traces["sensors"]``: the rows used).
 
     Raises:
       ExportError: not an export folder; FirmwareCheckError: a tool is missing or a
@@ -353,7 +401,16 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
         if not (folder / name).is_file():
             raise ExportError(f"{folder}: {name} is missing")
     ops, runs = _plan(n_gaits, steps, switch_steps)
-    refs = reference(manifest, runs)
+    chans = feedback_c.channels(configs)
+    if chans:  # closed loop in recorded sensors: the C and JAX are fed the same rows
+        rows = feedback_c.check_rows(len(chans), sum(r["steps"] for r in runs))
+        table = (feedback_c.synthetic_trace(chans, rows, configs[0].T) if sensor_trace is None
+                 else feedback_c.validate_trace(sensor_trace, chans)[:rows])
+        refs = feedback_c.reference(configs, runs, table)
+    elif sensor_trace is not None:
+        raise ExportError("a sensor trace was given but the export has no feedback terms")
+    else:
+        refs = reference(manifest, runs)
     ref_all = np.concatenate(refs)
     result: dict = {
         "folder": str(folder),
@@ -365,10 +422,12 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
         "runs": [dict(kind=r["kind"], gaits=[manifest["names"][g] for g in r["gaits"]], steps=r["steps"]) for r in runs],
         "sha256": manifest["sha256"],
     }
+    if chans:
+        result.update(sensor_channels=[f"{s}/{n}" for s, n in chans], sensor_rows=len(table))
     tmp = Path(keep) if keep else Path(tempfile.mkdtemp(prefix="cpgjax-fwcheck-"))
     tmp.mkdir(parents=True, exist_ok=True)
     try:
-        (tmp / "check_plan.h").write_text(_plan_header(ops))
+        (tmp / "check_plan.h").write_text(_plan_header(ops) + (feedback_c.check_table(table) if chans else ""))
         check_dir = resources.files("cpgjax.export").joinpath("templates", "check")
         for name in ("check_main.c", "simrun.c"):
             (tmp / name).write_text(check_dir.joinpath(name).read_text())
@@ -382,9 +441,13 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
         host_err = np.abs(host_theta - ref_all)
         result["host_max_err_rad"] = float(host_err.max())
         result["host_max_err_rad_per_run"] = [float(np.abs(a - b).max()) for a, b in zip(_split(host_theta, runs), refs)]
+        if configs[0].model in MAP_MODELS:
+            result["host_map_step_max_err"] = map_step_err(configs, runs, host_lines, n)
 
         if traces:
             result["traces"] = {"reference": refs, "host": _split(host_theta, runs)}
+            if chans:
+                result["traces"]["sensors"] = table
         if avr:
             avr_gcc = _tool("avr-gcc", "gcc-avr avr-libc")
             elf = tmp / "check.elf"
@@ -398,6 +461,8 @@ def firmware_check(folder, *, steps: int = 1000, switch_steps: int = 300, avr: b
             lines = _run([str(tmp / "simrun"), str(elf), str(addr), str(size), str(max_cycles)], "simavr run", tmp, timeout=600).splitlines()
             lines = [ln for ln in lines if re.match(r"\d+ [0-9a-f]+$", ln)]
             cycles, avr_theta = _decode(lines, n, fixed, configs[0].model)
+            if configs[0].model in MAP_MODELS:
+                result["avr_map_step_max_err"] = map_step_err(configs, runs, lines, n)
             avr_err = np.abs(avr_theta - ref_all)
             # Cycles of cpg_step only: the first report of each run is cpg_init.
             step_mask = np.ones(len(cycles), bool)

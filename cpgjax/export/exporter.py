@@ -24,7 +24,7 @@ import numpy as np
 from cpgjax import __version__, drive
 from cpgjax._io import temporary_folder
 from cpgjax.errors import ExportError
-from cpgjax.export import _c, fixed
+from cpgjax.export import _c, feedback_c, fixed
 from cpgjax.export import servos as servos_mod
 from cpgjax.export.servos import Servo
 from cpgjax.params import CPGConfig, to_dict, validate
@@ -58,17 +58,19 @@ COST = {
     "matsuoka": {"base": 0, "per_osc": 6200, "per_zero": 40, "per_edge": 550},
     "kuramoto": {"base": 0, "per_osc": 2600, "per_zero": 40, "per_edge": 2450},
     "leaky": {"base": 0, "per_osc": 7000, "per_zero": 40, "per_edge": 150},
+    "rulkov": {"base": 0, "per_osc": 5000, "per_zero": 40, "per_edge": 1500},
 }
 
 # The models the firmware runs: the phase model (float or fixed point) and, in float,
 # Hopf and Matsuoka (no transcendental function per step: Hopf's coupling cos and sin
 # come from the host), Kuramoto (a sinf per coupling and per output) and leaky
-# integrators (an expf per neuron). Rulkov's map is not exported yet.
-EXPORT_MODELS = ("phase", "hopf", "matsuoka", "kuramoto", "leaky")
+# integrators (an expf per neuron), and Rulkov's map (a division per neuron, an expf
+# per presynaptic neuron that a synapse reads).
+EXPORT_MODELS = ("phase", "hopf", "matsuoka", "kuramoto", "leaky", "rulkov")
 # 4-byte words of state per oscillator in cpg_t before theta (cpg.h), scratch words
 # per oscillator in cpg.c, and the C update's template.
-_STATE_WORDS = {"phase": 5, "hopf": 2, "matsuoka": 4, "kuramoto": 1, "leaky": 2}
-_SCRATCH_WORDS = {"phase": 1, "hopf": 2, "matsuoka": 2, "kuramoto": 1, "leaky": 1}
+_STATE_WORDS = {"phase": 5, "hopf": 2, "matsuoka": 4, "kuramoto": 1, "leaky": 2, "rulkov": 2}
+_SCRATCH_WORDS = {"phase": 1, "hopf": 2, "matsuoka": 2, "kuramoto": 1, "leaky": 1, "rulkov": 4}
 _TEMPLATE = {m: f"cpg_{m}.c" for m in EXPORT_MODELS} | {"phase": "cpg_float.c"}
 
 # Flash the tables may take: the BT board leaves 28,672 B for a sketch, and the
@@ -131,6 +133,8 @@ def estimate_table_flash(mode: str, n: int, n_gaits: int, edges: int, model: str
         return n_gaits * (4 * (2 * n * n + n) + 4 * n)
     if model == "leaky":
         return n_gaits * (4 * (n * n + 6 * n) + 8 * n)
+    if model == "rulkov":
+        return n_gaits * (4 * (2 * n * n + 3 * n + 3) + 8 * n)
     init = 20 * n
     if mode == "float":
         return n_gaits * (4 * (2 * n * n + 3 * n + 2) + init)
@@ -144,6 +148,8 @@ def _coupling(config: CPGConfig) -> np.ndarray:
         return np.asarray(p.c, float)
     if config.model == "leaky":
         return np.asarray(p.gate, float) * np.asarray(p.w, float)
+    if config.model == "rulkov":
+        return np.asarray(p.g, float)
     return np.asarray(p.w, float)
 
 
@@ -173,8 +179,6 @@ def _check_configs(configs: Sequence[CPGConfig], names: Sequence[str]) -> list[C
     for cfg, name in zip(out, names):
         if cfg.model == "phase" and not drive.is_constant(cfg.params):  # constant maps export as the plain omega, R, X
             raise ExportError(f"gait '{name}': drive maps are not exported yet")
-        if getattr(cfg.params, "feedback", None) is not None:  # only the phase model has feedback terms
-            raise ExportError(f"gait '{name}': feedback terms are not exported yet (the firmware runs open loop)")
     first = out[0]
     for joint in first.joints:
         _c.check_identifier(joint, "joint name")
@@ -203,7 +207,7 @@ def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
     n = configs[0].n
     T = configs[0].T
     model = configs[0].model
-    cycles = max(estimate_cycles(mode, n, _edges(c), model) for c in configs)
+    cycles = max(estimate_cycles(mode, n, _edges(c), model) + feedback_c.estimate_cycles(c, configs) for c in configs)
     budget = int(TIME_BUDGET_FRACTION * T * F_CPU)
     hint = "" if mode == "fixed" or model != "phase" else "; try --fixed-point"
     if cycles > budget:
@@ -217,7 +221,7 @@ def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
             f"{len(configs)} gaits of {n} oscillators need about {flash} B of tables in flash, over the budget of "
             f"{FLASH_BUDGET_BYTES} B{hint}"
         )
-    ram = estimate_ram(n, model)
+    ram = estimate_ram(n, model) + feedback_c.estimate_ram(configs)
     if ram > RAM_BUDGET_BYTES:
         raise ExportError(f"network of {n} oscillators needs about {ram} B of SRAM, over the budget of {RAM_BUDGET_BYTES} B")
     return cycles, ram
@@ -366,6 +370,23 @@ typedef struct {
 } cpg_init_t;"""
 
 
+def _rulkov_types() -> str:
+    return """typedef struct {
+    float alpha[CPG_N];       /* nonlinearity of the fast map */
+    float mu[CPG_N];          /* rate of the slow variable */
+    float sigma[CPG_N];       /* excitation */
+    float beta_e;             /* synaptic current into x */
+    float sigma_e;            /* synaptic current into y */
+    float g[CPG_N][CPG_N];    /* conductance of the synapse from j to i */
+    float x_rp[CPG_N][CPG_N]; /* its reversal potential */
+    float x_th;               /* presynaptic spike threshold */
+} cpg_gait_t;
+
+typedef struct {
+    float x[CPG_N], y[CPG_N];
+} cpg_init_t;"""
+
+
 def _model_data(configs, names, sources) -> str:
     """Gait and init tables of a float model: each gait's vectors, scalars and matrices in
     the order of its cpg_gait_t (``_MODEL_TABLE``), each init's State fields."""
@@ -387,8 +408,9 @@ def _model_data(configs, names, sources) -> str:
     )
 
 
-_MODEL_TABLE = {"kuramoto": ("omega", "w", "phi"), "leaky": ("tau", "tau_a", "b", "I", "theta", "k", "gw")}
-_MODEL_TYPES = {"kuramoto": _kuramoto_types, "leaky": _leaky_types}
+_MODEL_TABLE = {"kuramoto": ("omega", "w", "phi"), "leaky": ("tau", "tau_a", "b", "I", "theta", "k", "gw"),
+                "rulkov": ("alpha", "mu", "sigma", "beta_e", "sigma_e", "g", "x_rp", "x_th")}
+_MODEL_TYPES = {"kuramoto": _kuramoto_types, "leaky": _leaky_types, "rulkov": _rulkov_types}
 
 
 def _fixed_types(shift: int, n_edges: int, c_shifts) -> str:
@@ -548,6 +570,7 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         model_matsuoka=1 if cfg0.model == "matsuoka" else 0,
         model_kuramoto=1 if cfg0.model == "kuramoto" else 0,
         model_leaky=1 if cfg0.model == "leaky" else 0,
+        model_rulkov=1 if cfg0.model == "rulkov" else 0,
         n=n,
         n_gaits=len(configs),
         T_literal=_c.float32(T),
@@ -561,10 +584,10 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         servo_enum=_enum("SERVO", [s.name for s in servos], "servos, in CPG_SERVO_PINS order") if servos else "",
         min_us=min((s.min_us for s in servos), default=544),
         max_us=max((s.max_us for s in servos), default=2400),
-        types=types + "\n\n" + _servo_types(mode),
+        types=types + "\n\n" + _servo_types(mode) + "\n\n" + feedback_c.header_types(configs),
         servo_data=_servo_data(servos, mode),
         gait_names=gait_names,
-        data=data,
+        data=data + feedback_c.header_data(configs, names),
     )
 
 
@@ -610,6 +633,7 @@ def export(
     robot=None,
     mounting: dict | None = None,
     servos: Sequence[Servo] | None = None,
+    sensors=None,
 ) -> ExportResult:
     """Write firmware for one or more gaits of one network into the folder ``out``.
 
@@ -627,6 +651,9 @@ def export(
         (:func:`cpgjax.export.servos.load_mounting`); default pins 9, 10, 11, ...,
         direction +1, no trim.
       servos: the servo table itself (overrides ``robot`` and ``mounting``).
+      sensors: with feedback terms, where the sketch reads each sensor channel: a
+        ``--sensors`` TOML path, its dict, or a list of
+        :class:`cpgjax.export.feedback_c.Wiring` (default: analog pins A0, A1, ...).
 
     Raises:
       ExportError: bad names, values the format cannot hold, a network over the
@@ -645,6 +672,7 @@ def export(
     mode = "fixed" if fixed_point else "float"
     sketch = _check_out(out)
     configs = _check_configs(configs, names)
+    feedback_c.check(configs, names, mode)
     if fixed_point and configs[0].model != "phase":
         raise ExportError(f"--fixed-point exports the phase model only; model '{configs[0].model}' exports as float")
     cycles, ram = _check_budget(configs, mode)
@@ -659,6 +687,7 @@ def export(
         else:
             servos = servos_mod.plain_servos(configs[0].joints)
     servos = _check_servos(servos, configs, mode)
+    wiring = feedback_c.wiring(configs, sensors, [s.pin for s in servos])
     robot_name = robot.name if robot is not None else None
     sha = params_hash(configs)
     header = render(configs, names, sources, mode, servos, sha, robot_name)
@@ -671,6 +700,7 @@ def export(
         "sketch": f"{sketch}.ino",
         "robot": robot_name,
         "servos": [servos_mod.as_dict(s) for s in servos],
+        "sensors": [feedback_c.wiring_dict(w) for w in wiring],
         "estimate": {"cycles_per_step": cycles, "ram_bytes": ram},
         "gaits": [{"name": nm, "source": src, "params": to_dict(c)} for c, nm, src in zip(configs, names, sources)],
     }
@@ -681,7 +711,8 @@ def export(
         "cpg_servo.h": _template("cpg_servo.h"),
         "cpg_servo.c": _template("cpg_servo.c"),
         f"{sketch}.ino": Template(_template("sketch.ino")).substitute(
-            version=__version__, sha256=sha, gait_list=_c.comment(", ".join(names))
+            version=__version__, sha256=sha, gait_list=_c.comment(", ".join(names)),
+            read_sensors=feedback_c.sketch_block(wiring),
         ),
         MANIFEST: json.dumps(manifest, indent=1) + "\n",
     }

@@ -1,5 +1,5 @@
 /* cpgjax CPG runtime: the phase-oscillator network of cpgjax.oscillators.phase (or,
- * with CPG_MODEL_HOPF, _MATSUOKA, _KURAMOTO or _LEAKY, that model of
+ * with CPG_MODEL_HOPF, _MATSUOKA, _KURAMOTO, _LEAKY or _RULKOV, that model of
  * cpgjax.oscillators, in float),
  * advanced by one explicit Euler step of CPG_T seconds from the old state (the
  * seed's listing with its new_* arrays), and switched between the exported gaits.
@@ -54,6 +54,15 @@ typedef struct {
     uint8_t gait;
 } cpg_t;
 #define CPG_THETA_RAD(c, i) ((c)->theta[i])
+#elif CPG_MODEL_RULKOV
+/* Rulkov's map neurons (cpgjax.oscillators.rulkov): fast x and slow y; theta = x. */
+typedef struct {
+    float x[CPG_N];
+    float y[CPG_N];
+    float theta[CPG_N];
+    uint8_t gait;
+} cpg_t;
+#define CPG_THETA_RAD(c, i) ((c)->theta[i])
 #elif CPG_FIXED_POINT
 /* Phases in 2^32 units per turn, so wrapping is free and exact. r, x in Q26 rad;
  * dr, dx are stored as the change per step (T * rate, Q26 rad) so the Euler update
@@ -78,6 +87,11 @@ typedef struct {
     float x[CPG_N];
     float dx[CPG_N];
     float theta[CPG_N];
+#if CPG_N_SENSORS
+    /* Feedback readings, cpgjax's units (cpg_gaits.h: CPG_SENSOR_*): the sketch writes
+     * them before each cpg_step (cpg_read_sensors); held over the step. */
+    float sensor[CPG_N_SENSORS];
+#endif
     uint8_t gait;
 } cpg_t;
 #define CPG_THETA_RAD(c, i) ((c)->theta[i])
@@ -88,7 +102,8 @@ void cpg_init(cpg_t *c, uint8_t gait);
 /* Change the parameter set; the state carries over, so r and x move to the new
  * targets along their critically damped paths (cpgjax.network.Switch). */
 void cpg_set_gait(cpg_t *c, uint8_t gait);
-/* One Euler step of CPG_T seconds; updates c->theta. */
+/* One Euler step of CPG_T seconds; updates c->theta. With feedback terms
+ * (CPG_N_SENSORS > 0) it reads c->sensor, which the caller fills first. */
 void cpg_step(cpg_t *c);
 /* Pulse of servo k (0 .. CPG_N_SERVOS - 1, in CPG_SERVO_PINS order), microseconds:
  * the robot's sign, offset and joint clamp, then the servo's mounting (cpg_gaits.h). */

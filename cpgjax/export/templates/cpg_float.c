@@ -69,6 +69,49 @@ void cpg_set_gait(cpg_t *c, uint8_t gait)
         c->gait = gait;
 }
 
+#if CPG_N_FEEDBACK
+/* Feedback (cpgjax.feedback.increment): the rates the running gait's terms add this
+ * step, from the old state and c->sensor, each term's reading the signed sum of its
+ * channels and s = gain * reading. Static scratch, as new_phi below. */
+static float fb_phi[CPG_N], fb_ddr[CPG_N], fb_ddx[CPG_N];
+
+static void cpg_feedback(const cpg_t *c, float ar, float ax)
+{
+    const uint8_t end = CPG_ROM_BYTE(&cpg_fb_row[c->gait + 1]);
+    uint8_t i, k, ch;
+    for (i = 0; i < CPG_N; i++)
+        fb_phi[i] = fb_ddr[i] = fb_ddx[i] = 0.0f;
+    for (k = CPG_ROM_BYTE(&cpg_fb_row[c->gait]); k < end; k++) {
+        const cpg_fb_term_t *t = &cpg_fb_terms[k];
+        const uint8_t term = CPG_ROM_BYTE(&t->term);
+        float s = 0.0f;
+        i = CPG_ROM_BYTE(&t->target);
+        for (ch = 0; ch < CPG_N_SENSORS; ch++) {
+            const int8_t w = (int8_t)CPG_ROM_BYTE(&t->w[ch]);
+            if (w != 0)
+                s += (float)w * c->sensor[ch];
+        }
+        s = rom_float(&t->gain) * s;
+        if (term == CPG_FB_TEGOTAE)
+            fb_phi[i] += s * cosf(c->phi[i]);
+        else if (term == CPG_FB_FREQUENCY)
+            fb_phi[i] += s;
+        else if (term == CPG_FB_AMPLITUDE)
+            fb_ddr[i] += ar * ar / 4 * s;
+        else
+            fb_ddx[i] += ax * ax / 4 * s;
+    }
+}
+/* The ODE's rate plus the feedback's (open loop: the rate alone, the same code as before). */
+#define CPG_FB_DDR(v, i) ((v) + fb_ddr[i])
+#define CPG_FB_DDX(v, i) ((v) + fb_ddx[i])
+#define CPG_FB_MOVES_X(i) (fb_ddx[i] != 0.0f)
+#else
+#define CPG_FB_DDR(v, i) (v)
+#define CPG_FB_DDX(v, i) (v)
+#define CPG_FB_MOVES_X(i) 0
+#endif
+
 /* Scratch for the new phases. Static rather than on the stack: a frame over 63
  * bytes makes avr-gcc address every local with extra pointer arithmetic. */
 static float new_phi[CPG_N];
@@ -81,6 +124,9 @@ void cpg_step(cpg_t *c)
     const float ax = rom_float(&g->a_x);
     uint8_t i, j;
 
+#if CPG_N_FEEDBACK
+    cpg_feedback(c, ar, ax);
+#endif
     /* The seed's listing computes new_* arrays from the old state, then copies.
      * Only the phase sum reads other oscillators, so: all new phases first, then
      * r, dr, x, dx in place from their own old values -- the same operations on
@@ -93,6 +139,9 @@ void cpg_step(cpg_t *c)
             if ((rom_bits(&g->w[i][j]) << 1) != 0)
                 phi_d += rom_float(&g->w[i][j]) * c->r[j] * sinf(c->phi[j] - c->phi[i] - rom_float(&g->phi[i][j]));
         }
+#if CPG_N_FEEDBACK
+        phi_d += fb_phi[i];
+#endif
         new_phi[i] = c->phi[i] + T * phi_d;
     }
 
@@ -100,13 +149,13 @@ void cpg_step(cpg_t *c)
         const float r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
         const float X = rom_float(&g->X[i]);
         const float r_dd = ar * ((ar / 4) * (rom_float(&g->R[i]) - r) - dr);
-        c->dr[i] = dr + T * r_dd;
+        c->dr[i] = dr + T * CPG_FB_DDR(r_dd, i);
         c->r[i] = r + T * dr;
         /* At rest on its target the offset's step is exactly zero (the seed's
          * robot never moves X), so skip its nine float operations. */
-        if (!(dx == 0.0f && x == X)) {
+        if (!(dx == 0.0f && x == X) || CPG_FB_MOVES_X(i)) {
             const float x_dd = ax * ((ax / 4) * (X - x) - dx);
-            c->dx[i] = dx + T * x_dd;
+            c->dx[i] = dx + T * CPG_FB_DDX(x_dd, i);
             c->x[i] = x + T * dx;
         }
         c->phi[i] = wrap_phase(new_phi[i]);

@@ -9,7 +9,7 @@
 
 static cpg_t cpg;
 static unsigned long next_us;
-
+${read_sensors}
 static void write_servos()
 {
     for (uint8_t i = 0; i < CPG_N_SERVOS; i++)
@@ -20,6 +20,9 @@ void setup()
 {
     Serial.begin(115200);
     cpg_init(&cpg, 0);
+#if CPG_N_SENSORS
+    cpg_sensors_begin();
+#endif
     write_servos();
     cpg_servo_begin();
     next_us = micros();
@@ -35,6 +38,9 @@ void loop()
     /* Signed difference: micros() wraps every 71 minutes. */
     if ((long)(micros() - next_us) >= 0) {
         next_us += CPG_T_US;
+#if CPG_N_SENSORS
+        cpg_read_sensors(cpg.sensor); /* the feedback's readings, held over the step */
+#endif
         cpg_step(&cpg);
         write_servos();
     }

@@ -19,6 +19,23 @@ static const check_op_t plan[] CPG_ROM = CHECK_PLAN;
 
 cpg_t check_state;
 
+#ifdef CHECK_SENSOR_ROWS
+/* Feedback: the recorded sensor table (check_plan.h), row k % CHECK_SENSOR_ROWS before
+ * the plan's k-th step, as the sketch's cpg_read_sensors would; outside the measured call. */
+static uint16_t sensor_row;
+static void feed_sensors(void)
+{
+    uint8_t ch;
+    for (ch = 0; ch < CPG_N_SENSORS; ch++)
+        check_state.sensor[ch] = CPG_ROM_FLOAT(&check_sensor[sensor_row][ch]);
+    if (++sensor_row == CHECK_SENSOR_ROWS)
+        sensor_row = 0;
+}
+#define FEED() feed_sensors()
+#else
+#define FEED() ((void)0)
+#endif
+
 #ifdef __AVR__
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -59,6 +76,7 @@ int main(void)
         } else {
             n = arg;
             for (k = 0; k < n; k++) {
+                FEED();
                 BEGIN();
                 cpg_step(&check_state);
                 END();
