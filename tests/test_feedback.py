@@ -198,13 +198,17 @@ def test_job_feedback_errors_name_the_key(text, message):
     assert message in str(err.value) and "\n" not in str(err.value)
 
 
-def test_exporter_refuses_feedback_until_the_firmware_has_it(fwd, tmp_path):
+def test_exporter_takes_feedback_in_float_only(fwd, tmp_path):
+    """The float firmware runs the terms (tests/test_export_feedback.py checks it); the
+    fixed-point one is refused in one line."""
     from cpgjax.errors import ExportError
     from cpgjax.export import export
 
-    with pytest.raises(ExportError, match=r"^gait 'fwd': feedback terms are not exported yet"):
-        export([_with(fwd, _items()[:1])], tmp_path / "out", names=["fwd"])
+    with pytest.raises(ExportError, match=r"^gait 'fwd': feedback terms export in float only"):
+        export([_with(fwd, _items()[:1])], tmp_path / "out", names=["fwd"], fixed_point=True)
     assert not (tmp_path / "out").exists()
+    export([_with(fwd, _items()[:1])], tmp_path / "out", names=["fwd"])
+    assert "#define CPG_N_FEEDBACK 1" in (tmp_path / "out" / "cpg_gaits.h").read_text()
 
 
 LAMP_XML = """

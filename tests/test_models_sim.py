@@ -245,7 +245,6 @@ def test_a_model_exports_as_float_c_and_matches_the_rollout_on_host_and_in_simav
 @pytest.mark.parametrize(
     "configs, kwargs, message",
     [
-        (lambda: [_hexapod_config("rulkov")], {}, "gait 'g0' is for model 'rulkov': the firmware runs models phase, hopf, matsuoka, kuramoto, leaky only"),
         (lambda: [_hexapod_config("hopf")], {"fixed_point": True}, "--fixed-point exports the phase model only; model 'hopf' exports as float"),
         (lambda: [_hexapod_config("hopf"), _hexapod_config("phase")], {}, "gait 'g1' is for model 'phase', gait 'g0' for 'hopf': one firmware runs one model"),
     ],

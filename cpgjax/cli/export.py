@@ -1,4 +1,4 @@
-"""cpgjax export PARAMS.json [MORE.json ...] --out DIR [--robot NAME|none] [--servos FILE] [--fixed-point]: write firmware."""
+"""cpgjax export PARAMS.json [MORE.json ...] --out DIR [--robot NAME|none] [--servos FILE] [--sensors FILE] [--fixed-point]: write firmware."""
 
 from __future__ import annotations
 
@@ -28,6 +28,8 @@ def add_parser(sub):
                    help=f"registry robot whose servo signs, offsets and joint ranges the board applies, as the simulator does "
                         f"(default hexapod3; registry: {', '.join(robots.ROBOTS)}; '{NO_ROBOT}': oscillator k drives servo k, sign +1)")
     p.add_argument("--servos", metavar="FILE", help="servo mounting (TOML: pins, direction, trim_us, us_per_rad, pulse range; docs/firmware.md)")
+    p.add_argument("--sensors", metavar="FILE", help="with feedback terms: the pin and scale of each sensor channel (TOML; "
+                   "default analog pins A0, A1, ...; docs/firmware.md)")
     p.add_argument("--fixed-point", action="store_true", help="integer phases and a Q15 sine table (for networks the float update cannot run in time)")
     p.add_argument("--names", nargs="+", metavar="NAME", help="C names of the gaits, one per params file (default: each file's name)")
     p.add_argument("--servo-pins", metavar="P,P,...", help=f"with --robot {NO_ROBOT}: Arduino pins of oscillators 0, 1, ... (default 9,10,11)")
@@ -66,6 +68,6 @@ def run(args) -> int:
         if args.servos:
             kwargs["mounting"] = load_mounting(args.servos, [jm.actuator for jm in robot.joints])
     result = export(configs, args.out, names=names, sources=[Path(p).name for p in args.params],
-                    fixed_point=args.fixed_point, **kwargs)
+                    fixed_point=args.fixed_point, sensors=args.sensors, **kwargs)
     args.stdout.write(json.dumps(result.summary()) + "\n")
     return 0
