@@ -3,7 +3,7 @@ against the JAX step fed the same recorded sensor rows (Rulkov: the one-step map
 and the free-running one), simavr cycles per 10 ms update, flash and RAM. Appends to
 benchmarks/results.json (docs/firmware.md, "Feedback" and "Models").
 
-    python benchmarks/feedback_firmware.py
+    python benchmarks/feedback_firmware.py [--only SUBSTRING-OF-A-CASE]
 """
 
 from __future__ import annotations
@@ -11,21 +11,22 @@ from __future__ import annotations
 import sys
 import tempfile
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from _results import record  # noqa: E402
-from firmware import KEYS, _avr_gcc_version  # noqa: E402
+from _results import record
+from firmware import KEYS, _avr_gcc_version
 
-from cpgjax import feedback, gaits  # noqa: E402
-from cpgjax import params as pfile  # noqa: E402
-from cpgjax.errors import ExportError  # noqa: E402
-from cpgjax.export import export  # noqa: E402
-from cpgjax.export.check import firmware_check  # noqa: E402
-from cpgjax.export.exporter import _edges  # noqa: E402
-from cpgjax.oscillators import rulkov  # noqa: E402
+from cpgjax import feedback, gaits
+from cpgjax import params as pfile
+from cpgjax.errors import ExportError
+from cpgjax.export import export, exporter
+from cpgjax.export.check import firmware_check
+from cpgjax.export.exporter import _edges
+from cpgjax.oscillators import rulkov
 
 TEG = {"name": "teg_l", "sensor": "contact", "source": ["foot_lf", "foot_lb"], "target": "left", "term": "tegotae", "gain": -1.0}
 TEG_R = {"name": "teg_r", "sensor": "contact", "source": ["foot_rf", "-foot_rb"], "target": "right", "term": "tegotae", "gain": 2.0}
@@ -56,7 +57,7 @@ def rulkov_ring(n: int, across: bool = False, g: float = 0.1) -> pfile.CPGConfig
     return pfile.validate(pfile.CPGConfig(joints, p, s, 0.01, name=f"ring{n}", model="rulkov"))
 
 
-def main() -> None:
+def main(only: str | None = None) -> None:
     fwd = gaits.hexapod_gait("forward")
     cases = [
         ("phase hexapod forward, open loop", [fwd], 0),
@@ -71,15 +72,19 @@ def main() -> None:
         ("rulkov N=3 uncoupled", [rulkov_ring(3, g=0.0)], 0),
         ("rulkov ring N=8", [rulkov_ring(8)], 0),
         ("rulkov ring N=8 and across", [rulkov_ring(8, across=True)], 0),
-        ("rulkov ring N=12", [rulkov_ring(12)], 0),
+        ("rulkov ring N=12", [rulkov_ring(12)], 0),  # refused by the gate
+        ("rulkov ring N=12, gate lifted to measure it", [rulkov_ring(12)], 1),
     ]
     records = []
     with tempfile.TemporaryDirectory() as tmp:
-        for k, (label, configs, _) in enumerate(cases):
+        for k, (label, configs, lift) in enumerate(cases):
+            if only is not None and only not in label:
+                continue
             out = Path(tmp) / f"f{k}"
             robot = "hexapod3" if configs[0].n == 3 else None
             try:
-                export(configs, out, robot=robot)
+                with mock.patch.dict(exporter.COST, {configs[0].model: dict.fromkeys(exporter.COST["hopf"], 0)} if lift else {}):
+                    export(configs, out, robot=robot)
             except ExportError as err:
                 print(label, "refused:", err)
                 records.append({"benchmark": "feedback_firmware", "case": label, "model": configs[0].model, "refused": str(err)})
@@ -100,4 +105,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None)

@@ -12,8 +12,7 @@ import pytest
 
 from cpgjax import feedback, gaits, network, params
 from cpgjax.errors import ExportError
-from cpgjax.export import export
-from cpgjax.export import feedback_c
+from cpgjax.export import export, feedback_c
 from cpgjax.export.check import firmware_check
 from cpgjax.oscillators import rulkov
 
@@ -88,6 +87,21 @@ def test_a_recorded_trace_is_fed_to_c_and_jax_alike(fb_check):
     np.testing.assert_array_equal(r["traces"]["sensors"], trace.astype(np.float32))
     with pytest.raises(ExportError, match=r"the sensor trace must be \(rows, 6\) readings"):
         firmware_check(out, steps=10, avr=False, sketch=False, sensor_trace=trace[:, :5])
+
+
+def test_cli_firmware_check_reads_a_recorded_trace_and_checks_its_columns(fb_check, tmp_path, capsys):
+    from cpgjax.cli import main
+
+    out, _ = fb_check
+    rows = np.abs(np.sin(np.arange(40)[:, None] * 0.1 + np.arange(6)))
+    (tmp_path / "t.csv").write_text(",".join(CHANNELS) + "\n" + "\n".join(",".join(f"{v:.6f}" for v in r) for r in rows) + "\n")
+    trace, names = feedback_c.load_trace(tmp_path / "t.csv")  # what the CLI reads (its run builds the sketch too: slow)
+    assert names == CHANNELS and np.allclose(trace, rows, atol=1e-6)
+    capsys.readouterr()
+    (tmp_path / "t.csv").write_text("contact/foot_lb," + ",".join(CHANNELS[1:]) + "\n0,0,0,0,0,0\n")
+    assert main(["firmware-check", str(out), "--steps", "5", "--host-only", "--sensor-trace", str(tmp_path / "t.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "--sensor-trace columns contact/foot_lb" in err and len(err.strip().splitlines()) == 1
 
 
 def test_sensor_wiring_file(tmp_path):

@@ -14,12 +14,22 @@ def add_parser(sub):
     p.add_argument("--json", action="store_true", help="print the figures as JSON (the default)")
     p.add_argument("--steps", type=int, default=1000, help="steps per gait (default 1000)")
     p.add_argument("--host-only", action="store_true", help="skip avr-gcc and simavr")
+    p.add_argument("--sensor-trace", metavar="FILE", help="with feedback terms: recorded readings fed to C and JAX, one row per "
+                   "step (.npy, or CSV with one column per channel and an optional header naming them; docs/firmware.md)")
     return p
 
 
 def run(args) -> int:
+    from cpgjax.errors import InputError
+    from cpgjax.export import feedback_c, load_manifest
     from cpgjax.export.check import firmware_check
 
-    result = firmware_check(args.folder, steps=args.steps, avr=not args.host_only)
+    trace = None
+    if args.sensor_trace:
+        trace, names = feedback_c.load_trace(args.sensor_trace)
+        want = [f"{s}/{n}" for s, n in feedback_c.channels(load_manifest(args.folder)["configs"])]
+        if names is not None and names != want:
+            raise InputError(f"--sensor-trace columns {', '.join(names)} are not the export's channels {', '.join(want)} in order")
+    result = firmware_check(args.folder, steps=args.steps, avr=not args.host_only, sensor_trace=trace)
     args.stdout.write(json.dumps(result) + "\n")
     return 0

@@ -50,7 +50,9 @@ RAM_BUDGET_BYTES = 1024
 # (hopf 2,915/osc + 1,371/coupling - 763, matsuoka 6,145/osc + 496/coupling - 799,
 # leaky 6,990/osc + 107/coupling - 117, kuramoto 2,520/osc + 2,401/coupling - 360, with
 # 40 per zero coupling) and rounded up, so
-# the gate errs on the side of refusing.
+# the gate errs on the side of refusing. Rulkov (benchmarks/feedback_firmware.py): about
+# 2,000 per neuron, 4,200 per presynaptic neuron (its expf) and 620 per synapse; every
+# neuron of a coupled network is presynaptic, so per_osc counts its expf.
 COST = {
     "float": dict(base=900, per_osc=4400, per_zero=30, per_edge=2300),
     "fixed": dict(base=400, per_osc=750, per_zero=0, per_edge=340),
@@ -58,7 +60,7 @@ COST = {
     "matsuoka": {"base": 0, "per_osc": 6200, "per_zero": 40, "per_edge": 550},
     "kuramoto": {"base": 0, "per_osc": 2600, "per_zero": 40, "per_edge": 2450},
     "leaky": {"base": 0, "per_osc": 7000, "per_zero": 40, "per_edge": 150},
-    "rulkov": {"base": 0, "per_osc": 5000, "per_zero": 40, "per_edge": 1500},
+    "rulkov": {"base": 0, "per_osc": 6400, "per_zero": 40, "per_edge": 700},
 }
 
 # The models the firmware runs: the phase model (float or fixed point) and, in float,

@@ -406,10 +406,12 @@ def reference(configs, runs, trace: np.ndarray) -> list[np.ndarray]:
 # --------------------------------------------------------------------------- export's gates
 
 
-# Cycles per term on the ATmega328P (avr-gcc 5.4 -Os), rounded up from simavr
-# (benchmarks/feedback_firmware.py): the row lookup, the channel sum and the rate; a
-# Tegotae term adds a cosf.
-COST = {"base": 1500, "per_term": 1200, "per_channel": 250, "tegotae": 2000}
+# Cycles on the ATmega328P (avr-gcc 5.4 -Os), rounded up from simavr
+# (benchmarks/feedback_firmware.py: one term of each kind on the hexapod cost 2,000-4,000
+# over the open loop's 18,189, five terms on six channels 12,059): the scratch reset and
+# row lookup, per term its channel sum and rate; a Tegotae term adds a cosf, an offset
+# term the x update the open loop skips at rest.
+COST = {"base": 1500, "per_term": 700, "per_channel": 250, "tegotae": 2000, "offset": 1500}
 
 
 def estimate_cycles(cfg, configs) -> int:
@@ -419,7 +421,7 @@ def estimate_cycles(cfg, configs) -> int:
         return 0
     ts = terms(cfg, chans)
     return (COST["base"] + sum(COST["per_term"] + COST["per_channel"] * len(chans) for _ in ts)
-            + COST["tegotae"] * sum(t[1] == "tegotae" for t in ts))
+            + COST["tegotae"] * sum(t[1] == "tegotae" for t in ts) + COST["offset"] * any(t[1] == "offset" for t in ts))
 
 
 def estimate_ram(configs) -> int:
@@ -455,3 +457,23 @@ def manifest_wiring(manifest: dict) -> list[Wiring]:
         return [Wiring(**w) for w in manifest.get("sensors", [])]
     except TypeError:
         raise ExportError("the export's manifest has a malformed 'sensors' list") from None
+
+
+def load_trace(path: str | Path) -> tuple[np.ndarray, list[str] | None]:
+    """A recorded sensor trace: ``.npy`` (rows, channels), or CSV with one column per
+    channel (an optional first line naming them, ``contact/foot_lf,...``). Returns the
+    readings and the header's names (None without one)."""
+    path = Path(path)
+    try:
+        if path.suffix == ".npy":
+            return np.load(path, allow_pickle=False), None
+        lines = [ln for ln in path.read_text().splitlines() if ln.strip()]
+    except (OSError, ValueError) as err:
+        raise ExportError(f"{path}: cannot read a sensor trace ({err})") from None
+    names = None
+    if lines and re.search(r"[A-Za-z_]", lines[0].split(",")[0].lstrip("+-").replace("e", "").replace("E", "")):
+        names, lines = [c.strip() for c in lines[0].split(",")], lines[1:]
+    try:
+        return np.array([[float(v) for v in ln.split(",")] for ln in lines]), names
+    except ValueError as err:
+        raise ExportError(f"{path}: a sensor trace must be comma-separated numbers ({err})") from None
