@@ -68,6 +68,8 @@ def main(only: str | None = None) -> None:
         ("phase hexapod forward, 5 terms, 6 channels", [with_feedback(fwd, [TEG, TEG_R, OFFSET, FREQ, AMP])], 0),
         ("phase hexapod, 5 seed gaits, tegotae on both sides in each", [with_feedback(gaits.hexapod_gait(g), [TEG, TEG_R])
                                                                           for g in gaits.GAITS], 0),
+        ("fixed point: phase hexapod forward, open loop", [fwd], 0),
+        ("fixed point: phase hexapod forward, 5 terms, 6 channels", [with_feedback(fwd, [TEG, TEG_R, OFFSET, FREQ, AMP])], 0),
         ("rulkov hexapod N=3, ring", [rulkov_ring(3)], 0),
         ("rulkov N=3 uncoupled", [rulkov_ring(3, g=0.0)], 0),
         ("rulkov ring N=8", [rulkov_ring(8)], 0),
@@ -84,7 +86,7 @@ def main(only: str | None = None) -> None:
             robot = "hexapod3" if configs[0].n == 3 else None
             try:
                 with mock.patch.dict(exporter.COST, {configs[0].model: dict.fromkeys(exporter.COST["hopf"], 0)} if lift else {}):
-                    export(configs, out, robot=robot)
+                    export(configs, out, robot=robot, fixed_point=label.startswith("fixed point"))
             except ExportError as err:
                 print(label, "refused:", err)
                 records.append({"benchmark": "feedback_firmware", "case": label, "model": configs[0].model, "refused": str(err)})

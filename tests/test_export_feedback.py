@@ -133,10 +133,20 @@ def test_wiring_mistakes_are_one_line_and_write_nothing(tmp_path, text, message)
     assert "\n" not in str(err.value) and not (tmp_path / "fw").exists()
 
 
+def test_fixed_point_feedback_matches_the_jax_step_and_host_equals_avr(tmp_path, x64):
+    """The fixed-point update with the same terms and sensor rows: within its 3e-3 target,
+    host and AVR bit for bit (each term's float product is rounded to an integer change)."""
+    export(_gaits(), tmp_path / "fx", names=["fwd", "cw", "ccw"], fixed_point=True)
+    r = firmware_check(tmp_path / "fx", steps=300, switch_steps=150, sketch=False, traces=True)
+    assert r["mode"] == "fixed" and r["host_max_err_rad"] < 3e-3 and r["avr_max_err_rad"] < 3e-3, r
+    assert r["host_avr_max_diff_rad"] == 0.0
+    fwd = gaits.hexapod_gait("forward")
+    open_loop = np.asarray(network.rollout(fwd.params, fwd.init, fwd.T, 300).theta)
+    assert np.abs(r["traces"]["reference"][0] - open_loop).max() > 0.02  # the terms act
+    assert r["avr_cycles_per_step"] <= r["estimated_cycles_per_step"] <= r["budget_cycles"]
+
+
 def test_what_the_feedback_firmware_refuses(tmp_path):
-    cfg = _with(gaits.hexapod_gait("forward"), ITEMS[:1])
-    with pytest.raises(ExportError, match=r"^gait 'fwd': feedback terms export in float only \(the fixed-point update has no sensor"):
-        export([cfg], tmp_path / "fw", names=["fwd"], fixed_point=True)
     with pytest.raises(ExportError, match="sensors were given but no gait has feedback terms"):
         export([gaits.hexapod_gait("forward")], tmp_path / "fw", names=["fwd"], sensors={})
     assert not (tmp_path / "fw").exists()

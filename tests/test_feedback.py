@@ -4,6 +4,7 @@ registry's sources. (The closed loop in MJX: tests/test_feedback_sim.py.)"""
 from __future__ import annotations
 
 import json
+import re
 
 import jax
 import jax.numpy as jnp
@@ -198,17 +199,19 @@ def test_job_feedback_errors_name_the_key(text, message):
     assert message in str(err.value) and "\n" not in str(err.value)
 
 
-def test_exporter_takes_feedback_in_float_only(fwd, tmp_path):
-    """The float firmware runs the terms (tests/test_export_feedback.py checks it); the
-    fixed-point one is refused in one line."""
-    from cpgjax.errors import ExportError
+def test_exporter_writes_the_terms_in_float_and_fixed_point(fwd, tmp_path):
+    """The firmware runs the terms (tests/test_export_feedback.py checks it against JAX):
+    float keeps the gain, fixed point folds in the phase units per step (T 2^32 / 2 pi)."""
     from cpgjax.export import export
 
-    with pytest.raises(ExportError, match=r"^gait 'fwd': feedback terms export in float only"):
-        export([_with(fwd, _items()[:1])], tmp_path / "out", names=["fwd"], fixed_point=True)
-    assert not (tmp_path / "out").exists()
-    export([_with(fwd, _items()[:1])], tmp_path / "out", names=["fwd"])
-    assert "#define CPG_N_FEEDBACK 1" in (tmp_path / "out" / "cpg_gaits.h").read_text()
+    cfg = _with(fwd, _items()[:1])
+    export([cfg], tmp_path / "f", names=["fwd"])
+    export([cfg], tmp_path / "x", names=["fwd"], fixed_point=True)
+    flt, fix = ((tmp_path / d / "cpg_gaits.h").read_text() for d in ("f", "x"))
+    assert "#define CPG_N_FEEDBACK 1" in flt and "#define CPG_N_FEEDBACK 1" in fix
+    assert "{ 1, CPG_FB_TEGOTAE, { 1, 1 }, 0.5f }" in flt
+    k = float(re.search(r"CPG_FB_TEGOTAE, \{ 1, 1 \}, ([-+0-9.e]+)f", fix).group(1))
+    assert k == pytest.approx(0.5 * 0.01 * 2**32 / (2 * np.pi), rel=1e-6)
 
 
 LAMP_XML = """

@@ -586,10 +586,10 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         servo_enum=_enum("SERVO", [s.name for s in servos], "servos, in CPG_SERVO_PINS order") if servos else "",
         min_us=min((s.min_us for s in servos), default=544),
         max_us=max((s.max_us for s in servos), default=2400),
-        types=types + "\n\n" + _servo_types(mode) + "\n\n" + feedback_c.header_types(configs),
+        types=types + "\n\n" + _servo_types(mode) + "\n\n" + feedback_c.header_types(configs, mode),
         servo_data=_servo_data(servos, mode),
         gait_names=gait_names,
-        data=data + feedback_c.header_data(configs, names),
+        data=data + feedback_c.header_data(configs, names, mode),
     )
 
 

@@ -123,11 +123,12 @@ def check(configs, names, mode: str) -> None:
     """What the firmware's feedback can run; ExportError otherwise (nothing written)."""
     if not has_feedback(configs):
         return
-    name = next(n for c, n in zip(configs, names) if getattr(c.params, "feedback", None) is not None)
-    if mode == "fixed":
-        raise ExportError(f"gait '{name}': feedback terms export in float only (the fixed-point update has no sensor "
-                          "inputs: it would need a Q format per sensor and a cosine table); drop --fixed-point")
     chans = channels(configs)
+    if mode == "fixed":
+        for cfg, nm in zip(configs, names):
+            for _, term, _, k in fixed_terms(cfg, chans):
+                if not abs(k) < 3e38:
+                    raise ExportError(f"gait '{nm}': a {term} feedback gain does not fit the fixed-point update's float")
     if len(chans) > MAX_CHANNELS:
         raise ExportError(f"the gaits read {len(chans)} sensor channels; the firmware takes at most {MAX_CHANNELS}")
     if sum(len(terms(c, chans)) for c in configs) > MAX_TERMS:
@@ -242,7 +243,20 @@ def wiring_dict(w: Wiring) -> dict:
 # --------------------------------------------------------------------------- C
 
 
-def header_types(configs) -> str:
+def fixed_terms(cfg, chans) -> list[tuple[int, str, np.ndarray, float]]:
+    """:func:`terms` with each gain times the fixed-point state's change per step per
+    unit of rate: phase units (T 2^32 / 2 pi per rad/s) for tegotae and frequency,
+    Q26 dr, dx (stored as T * rate) for amplitude and offset: (T a)^2 / 4 * 2^26."""
+    from cpgjax.export.fixed import PHASE_UNIT, Q_STATE
+
+    T = float(cfg.T)
+    unit = {"tegotae": T * PHASE_UNIT, "frequency": T * PHASE_UNIT,
+            "amplitude": (T * float(cfg.params.a_r)) ** 2 / 4 * 2.0**Q_STATE,
+            "offset": (T * float(cfg.params.a_x)) ** 2 / 4 * 2.0**Q_STATE}
+    return [(t, term, w, g * unit[term]) for t, term, w, g in terms(cfg, chans)]
+
+
+def header_types(configs, mode: str = "float") -> str:
     """Defines and the term type for cpg_gaits.h (every export: 0 sensors open loop)."""
     chans = channels(configs)
     if not chans:
@@ -250,6 +264,8 @@ def header_types(configs) -> str:
     n_terms = sum(len(terms(c, chans)) for c in configs)
     enum = _c.comment(", ".join(f"{s} {n} ({UNITS[s]})" for s, n in chans))
     items = ",\n".join(f"    CPG_SENSOR_{e} = {k}" for k, e in enumerate(_enum_names(chans)))
+    gain = ("gain x the state's change per step per unit of rate (fixed point: phase units, Q26 T dr, T dx)"
+            if mode == "fixed" else "rad/s per unit of reading (amplitude, offset: rad per unit)")
     return f"""/* Sensory feedback (cpgjax.feedback; docs/firmware.md "Feedback"): the sketch writes
  * CPG_N_SENSORS readings to cpg.sensor before each cpg_step, in cpgjax's units:
  * {enum}.
@@ -270,11 +286,11 @@ typedef struct {{
     uint8_t target;            /* the oscillator it acts on */
     uint8_t term;              /* CPG_FB_TEGOTAE, _FREQUENCY, _AMPLITUDE, _OFFSET */
     int8_t w[CPG_N_SENSORS];   /* how often each channel is in its source (-: subtracted) */
-    float gain;                /* rad/s per unit of reading (amplitude, offset: rad per unit) */
+    float gain;                /* {gain} */
 }} cpg_fb_term_t;"""
 
 
-def header_data(configs, names) -> str:
+def header_data(configs, names, mode: str = "float") -> str:
     """The terms of every gait (``cpg_fb_row[g]`` .. ``cpg_fb_row[g + 1] - 1``), for the
     CPG_GAITS_DATA section; empty open loop."""
     chans = channels(configs)
@@ -282,7 +298,7 @@ def header_data(configs, names) -> str:
         return ""
     rows, lines = [0], []
     for cfg, name in zip(configs, names):
-        for target, term, w, gain in terms(cfg, chans):
+        for target, term, w, gain in (fixed_terms if mode == "fixed" else terms)(cfg, chans):
             ws = ", ".join(str(int(v)) for v in w)
             lines.append(f"    /* CPG_GAIT_{name.upper()}: {term} on {cfg.joints[target]} */ "
                          f"{{ {target}, CPG_FB_{term.upper()}, {{ {ws} }}, {_c.float32(gain)} }}")

@@ -74,6 +74,9 @@ typedef struct {
     int32_t x[CPG_N];
     int32_t dx[CPG_N];
     int32_t theta[CPG_N];
+#if CPG_N_SENSORS
+    float sensor[CPG_N_SENSORS]; /* feedback readings, cpgjax's units (as the float update's) */
+#endif
     uint8_t gait;
 } cpg_t;
 #define CPG_THETA_RAD(c, i) ((float)(c)->theta[i] * (1.0f / 16777216.0f))

@@ -135,6 +135,61 @@ void cpg_set_gait(cpg_t *c, uint8_t gait)
         c->gait = gait;
 }
 
+#if CPG_N_FEEDBACK
+/* Feedback (cpgjax.feedback.increment) in the step's own units: each term's reading
+ * (float: the sensors come as floats) times its k, which the exporter made gain x the
+ * state units per step per unit of rate (T 2^32 / 2 pi for the phase, (T a)^2 / 4 2^26
+ * for dr, dx), then rounded to an integer change of this step. Clamped to a quarter
+ * turn (2^30) so the conversion cannot overflow. Float here only: a few operations
+ * per term; the update itself stays integer. */
+static int32_t fb_adv[CPG_N], fb_dr[CPG_N], fb_dx[CPG_N];
+
+static int32_t fb_round(float v)
+{
+    if (v > 1073741824.0f)
+        v = 1073741824.0f;
+    if (v < -1073741824.0f)
+        v = -1073741824.0f;
+    return (int32_t)(v < 0.0f ? v - 0.5f : v + 0.5f);
+}
+
+static void cpg_feedback(const cpg_t *c)
+{
+    const uint8_t end = CPG_ROM_BYTE(&cpg_fb_row[c->gait + 1]);
+    uint8_t i, k, ch;
+    for (i = 0; i < CPG_N; i++)
+        fb_adv[i] = fb_dr[i] = fb_dx[i] = 0;
+    for (k = CPG_ROM_BYTE(&cpg_fb_row[c->gait]); k < end; k++) {
+        const cpg_fb_term_t *t = &cpg_fb_terms[k];
+        const uint8_t term = CPG_ROM_BYTE(&t->term);
+        float s = 0.0f;
+        i = CPG_ROM_BYTE(&t->target);
+        for (ch = 0; ch < CPG_N_SENSORS; ch++) {
+            const int8_t w = (int8_t)CPG_ROM_BYTE(&t->w[ch]);
+            if (w != 0)
+                s += (float)w * c->sensor[ch];
+        }
+        s = CPG_ROM_FLOAT(&t->gain) * s;
+        if (term == CPG_FB_TEGOTAE) /* cos(phi) = sin(phi + a quarter turn), Q15 */
+            fb_adv[i] += fb_round(s * (float)sin_q15(c->phi[i] + 0x40000000UL) * (1.0f / 32768.0f));
+        else if (term == CPG_FB_FREQUENCY)
+            fb_adv[i] += fb_round(s);
+        else if (term == CPG_FB_AMPLITUDE)
+            fb_dr[i] += fb_round(s);
+        else
+            fb_dx[i] += fb_round(s);
+    }
+}
+#define CPG_FB_ADV(i) (fb_adv[i])
+#define CPG_FB_DR(i) (fb_dr[i])
+#define CPG_FB_DX(i) (fb_dx[i])
+#else
+/* Open loop: integer zeros, which the compiler drops. */
+#define CPG_FB_ADV(i) 0
+#define CPG_FB_DR(i) 0
+#define CPG_FB_DX(i) 0
+#endif
+
 /* Scratch for the new phases. Static rather than on the stack: a frame over 63
  * bytes makes avr-gcc address every local with extra pointer arithmetic. */
 static uint32_t new_phi[CPG_N];
@@ -144,6 +199,10 @@ void cpg_step(cpg_t *c)
     const cpg_gait_t *g = &cpg_gaits[c->gait];
     uint8_t i;
     const cpg_edge_t *ed = &cpg_edges[CPG_ROM_WORD(&g->row[0])];
+
+#if CPG_N_FEEDBACK
+    cpg_feedback(c);
+#endif
 
     /* Every phase advances from the old phases and amplitudes: all new phases
      * first, then r, dr, x, dx in place, each of which reads only its own old
@@ -160,7 +219,7 @@ void cpg_step(cpg_t *c)
             const int16_t ks = (int16_t)mul32x16((int32_t)(int16_t)CPG_ROM_WORD(&ed->k) * 2, sin_q15(d));
             adv += CPG_K_SCALE(mul32x16(c->r[j], ks));
         }
-        new_phi[i] = phi_i + (uint32_t)adv;
+        new_phi[i] = phi_i + (uint32_t)(adv + CPG_FB_ADV(i));
     }
 
     {
@@ -169,11 +228,11 @@ void cpg_step(cpg_t *c)
         for (i = 0; i < CPG_N; i++) {
             const int32_t r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
             const int32_t X = (int32_t)CPG_ROM_DWORD(&g->X[i]);
-            c->dr[i] = dr + MUL_CONST((int32_t)CPG_ROM_DWORD(&g->R[i]) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S);
+            c->dr[i] = dr + MUL_CONST((int32_t)CPG_ROM_DWORD(&g->R[i]) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S) + CPG_FB_DR(i);
             c->r[i] = r + dr;
             /* At rest on its target the offset's step is exactly zero. */
-            if (dx != 0 || x != X) {
-                c->dx[i] = dx + MUL_CONST(X - x, x_c1, CPG_X_C1_S) - MUL_CONST(dx, x_c2, CPG_X_C2_S);
+            if (dx != 0 || x != X || CPG_FB_DX(i) != 0) {
+                c->dx[i] = dx + MUL_CONST(X - x, x_c1, CPG_X_C1_S) - MUL_CONST(dx, x_c2, CPG_X_C2_S) + CPG_FB_DX(i);
                 c->x[i] = x + dx;
             }
             c->phi[i] = new_phi[i];
