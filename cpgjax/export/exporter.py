@@ -218,6 +218,7 @@ def _check_budget(configs: list[CPGConfig], mode: str) -> tuple[int, int]:
             f"per update in {mode} mode, over the budget of {budget} ({TIME_BUDGET_FRACTION:g} of T = {T:g} s at 16 MHz){hint}"
         )
     flash = estimate_table_flash(mode, n, len(configs), sum(_edges(c) for c in configs), model)
+    flash += feedback_c.estimate_flash(configs)
     if flash > FLASH_BUDGET_BYTES:
         raise ExportError(
             f"{len(configs)} gaits of {n} oscillators need about {flash} B of tables in flash, over the budget of "

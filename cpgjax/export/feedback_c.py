@@ -446,6 +446,14 @@ def estimate_ram(configs) -> int:
     return 4 * len(chans) + 12 * configs[0].n if chans else 0
 
 
+def estimate_flash(configs) -> int:
+    """Bytes of the term table and its row index (cpg_fb_terms, cpg_fb_row)."""
+    chans = channels(configs)
+    if not chans:
+        return 0
+    return len(configs) + 1 + (6 + len(chans)) * max(1, sum(len(terms(c, chans)) for c in configs))
+
+
 def wiring(configs, sensors, taken: Sequence[int]) -> list[Wiring]:
     """The wiring of the gaits' channels from ``export(sensors=...)``; [] open loop."""
     chans = channels(configs)
