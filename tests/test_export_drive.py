@@ -171,6 +171,18 @@ def test_drive_export_refusals_write_nothing(tmp_path, configs, kwargs, match):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_drive_maps_with_feedback_terms_are_refused_by_name(tmp_path):
+    from cpgjax import feedback
+
+    cfg = _maps("fb")
+    fb = feedback.from_list([{"name": "go", "sensor": "joint", "source": "left", "target": "middle", "term": "frequency",
+                              "gain": 3.0}], cfg.joints)
+    cfg = params.validate(cfg.replace(params=cfg.params._replace(feedback=fb)))
+    with pytest.raises(ExportError, match="^gait 'fb': drive maps and feedback terms in one firmware are not exported yet$"):
+        export([cfg], tmp_path / "fw")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_pot_pin_must_not_be_a_servo_pin(tmp_path):
     from cpgjax.export import servos
 

@@ -1,4 +1,4 @@
-"""cpgjax export PARAMS.json [MORE.json ...] --out DIR [--robot NAME|none] [--servos FILE] [--fixed-point]
+"""cpgjax export PARAMS.json [MORE.json ...] --out DIR [--robot NAME|none] [--servos FILE] [--sensors FILE] [--fixed-point]
 [--drive-input const|analog:A0|serial [--drive-range LO,HI]]: write firmware."""
 
 from __future__ import annotations
@@ -29,6 +29,8 @@ def add_parser(sub):
                    help=f"registry robot whose servo signs, offsets and joint ranges the board applies, as the simulator does "
                         f"(default hexapod3; registry: {', '.join(robots.ROBOTS)}; '{NO_ROBOT}': oscillator k drives servo k, sign +1)")
     p.add_argument("--servos", metavar="FILE", help="servo mounting (TOML: pins, direction, trim_us, us_per_rad, pulse range; docs/firmware.md)")
+    p.add_argument("--sensors", metavar="FILE", help="with feedback terms: the pin and scale of each sensor channel (TOML; "
+                   "default analog pins A0, A1, ...; docs/firmware.md)")
     p.add_argument("--fixed-point", action="store_true", help="integer phases and a Q15 sine table (for networks the float update cannot run in time)")
     p.add_argument("--names", nargs="+", metavar="NAME", help="C names of the gaits, one per params file (default: each file's name)")
     p.add_argument("--servo-pins", metavar="P,P,...", help=f"with --robot {NO_ROBOT}: Arduino pins of oscillators 0, 1, ... (default 9,10,11)")
@@ -43,9 +45,7 @@ def add_parser(sub):
 
 def run(args) -> int:
     from cpgjax import params, robots
-    from cpgjax.export import export, load_mounting, servos
-
-    from cpgjax.export import drive_c
+    from cpgjax.export import drive_c, export, load_mounting, servos
 
     drive_input = drive_c.parse_input(args.drive_input, args.drive_range)  # before loading: a bad value writes nothing
     configs = [params.load(path) for path in args.params]
@@ -76,6 +76,6 @@ def run(args) -> int:
         if args.servos:
             kwargs["mounting"] = load_mounting(args.servos, [jm.actuator for jm in robot.joints])
     result = export(configs, args.out, names=names, sources=[Path(p).name for p in args.params],
-                    fixed_point=args.fixed_point, drive_input=drive_input, **kwargs)
+                    fixed_point=args.fixed_point, sensors=args.sensors, drive_input=drive_input, **kwargs)
     args.stdout.write(json.dumps(result.summary()) + "\n")
     return 0

@@ -114,6 +114,8 @@ def check(configs, names, fixed_point: bool, inp: DriveInput | None) -> DriveInp
             raise ExportError(f"--drive-input {inp}: these gaits have no drive maps (their outputs do not depend on a drive)")
         return None
     for cfg, name in zip(configs, names):
+        if getattr(cfg.params, "feedback", None) is not None:  # each is checked on its own; together, not yet
+            raise ExportError(f"gait '{name}': drive maps and feedback terms in one firmware are not exported yet")
         if cfg.params.drive is None:
             with_maps = next(nm for c, nm in zip(configs, names) if c.params.drive is not None)
             raise ExportError(f"gait '{name}' has no drive maps and gait '{with_maps}' has: export them separately, "

@@ -9,7 +9,7 @@
 
 static cpg_t cpg;
 static unsigned long next_us;
-
+${read_sensors}
 static void write_servos()
 {
     for (uint8_t i = 0; i < CPG_N_SERVOS; i++)
@@ -55,6 +55,9 @@ void setup()
 {
     Serial.begin(115200);
     cpg_init(&cpg, 0);
+#if CPG_N_SENSORS
+    cpg_sensors_begin();
+#endif
     write_servos();
     cpg_servo_begin();
     next_us = micros();
@@ -71,6 +74,9 @@ void loop()
     if ((long)(micros() - next_us) >= 0) {
         next_us += CPG_T_US;
         read_drive_pin();
+#if CPG_N_SENSORS
+        cpg_read_sensors(cpg.sensor); /* the feedback's readings, held over the step */
+#endif
         cpg_step(&cpg);
         write_servos();
     }
