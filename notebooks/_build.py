@@ -477,11 +477,219 @@ else:
 ]
 
 
+DRIVE = [
+    ("md", """# The drive gait: one parameter set that turns at low drive and walks at high drive
+
+One scalar drive $d$ sets every oscillator's frequency $\\omega_i(d)$, amplitude $R_i(d)$ and
+offset $X_i(d)$ (drive maps, after Ijspeert's salamander; `docs/cpg.md`). The built-in gait
+`drive` (`cpgjax gait drive --json`, tuned by `optimize/hexapod-drive.toml`) has the seed's
+three oscillators (`middle`, `left`, `right`) and a hidden fourth, `q`, which couples like the
+others but drives no servo. Its couplings and phase biases are the same at every drive: the
+gait changes because `q`'s amplitude fades as the drive rises. At $d = 1$ the hexapod turns
+clockwise in place, at $d = 3$ it walks forward.
+
+1. The drive maps: $\\omega$ and $R$ of each oscillator against $d$.
+2. The CPG alone, settled at each drive: which oscillator locks where, and which fades.
+3. The hexapod in MJX under a drive ramp 1 → 3: the turn, then the walk.
+4. The transition as a video.
+
+By default this runs a small version (a 4.5 s run, 13 drive levels, a 5 fps video of
+160×120 pixels) so that the test suite executes it in seconds; `CPGJAX_NOTEBOOK_FULL=1` runs
+a 9 s run, 31 levels and a 12.5 fps video of 320×240."""),
+    ("code", SETUP),
+    ("code", """import numpy as np
+import matplotlib.pyplot as plt
+import jax
+from IPython.display import Video, display
+
+from cpgjax import drive, gaits, network, robots, sim
+
+FULL = os.environ.get("CPGJAX_NOTEBOOK_FULL") == "1"
+robot = robots.get_robot("hexapod3")
+config = gaits.hexapod_gait("drive")
+P, maps, names = config.params, config.params.drive, config.joints
+I = {n: i for i, n in enumerate(names)}
+print(f"oscillators {names}, hidden {robot.hidden(config)}, default drive {config.default_drive:g}")
+for n, i in I.items():
+    print(f"{n:6s} omega {P.omega[i]:5.2f} -> {maps.omega_hi[i]:5.2f} rad/s, R {np.degrees(P.R[i]):5.1f} -> "
+          f"{np.degrees(maps.R_hi[i]):5.1f} deg as d goes {maps.d_lo[i]:g} -> {maps.d_hi[i]:.2f}")
+print("couplings into right: from middle", round(float(P.w[I['right'], I['middle']]), 2), "from q", round(float(P.w[I['right'], I['q']]), 2))"""),
+    ("md", """## 1. The drive maps
+Each oscillator's $\\omega$ and $R$ are linear in $d$ between its thresholds `d_lo` and `d_hi`
+and held outside. The robot's three slow from 11.98 to 10.28 rad/s between $d = 1$ and 2;
+their amplitudes do not change. `q` has the same frequencies but its amplitude falls from
+1 rad at $d = 1$ to 0 at $d = 1.2$.
+
+In the phase model oscillator $j$ pulls on $i$ with strength $w_{ij} r_j$, the sender's
+amplitude times the coupling. The right oscillator has two senders with opposite aims: the
+middle pulls it towards the forward pattern (a quarter cycle ahead of the middle), `q`
+towards the clockwise pattern (a quarter cycle behind). The right panel shows both pulls at
+the settled amplitudes $r = R(d)$: `q`'s wins at low drive and is gone above 1.2."""),
+    ("code", """grid = np.linspace(0.0, 4.0, 401)
+omega, R, X = (np.asarray(a) for a in jax.vmap(lambda d: drive.evaluate(P, d))(grid))
+pull_m = P.w[I["right"], I["middle"]] * R[:, I["middle"]]
+pull_q = P.w[I["right"], I["q"]] * R[:, I["q"]]
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.4))
+for n, i in I.items():
+    style = dict(ls="--" if n == "q" else "-", color=f"C{i}", label=n + (" (hidden)" if n == "q" else ""))
+    axes[0].plot(grid, omega[:, i], **style)
+    axes[1].plot(grid, np.degrees(R[:, i]), **style)
+axes[0].set_ylabel("ω (rad/s)"); axes[1].set_ylabel("R (deg)")
+axes[2].plot(grid, pull_m, color=f"C{I['middle']}", label="middle → right: w·R_middle (forward)")
+axes[2].plot(grid, pull_q, color=f"C{I['q']}", ls="--", label="q → right: w·R_q (clockwise)")
+axes[2].set_ylabel("pull on the right (1/s)")
+for ax in axes:
+    ax.set_xlabel("drive d"); ax.grid(alpha=0.3); ax.legend(fontsize=7)
+axes[1].set_title("amplitude: only the hidden q changes (left = right)")
+axes[0].set_title("frequency (the robot's three coincide)"); axes[2].set_title("the right's two pulls")
+fig.tight_layout()
+cross = grid[np.argmax(pull_q < pull_m)]
+print(f"q's pull drops below the middle's at d = {cross:.3f}")
+at3 = np.searchsorted(grid, 3.0)
+assert np.allclose(omega[at3, :3], maps.omega_hi[:3], rtol=1e-5) and R[at3, I["q"]] == 0.0 and 1.0 < cross < 1.2"""),
+    ("md", """## 2. The CPG alone: locked phases against the drive
+At each drive level the four oscillators run 10 s from the gait's initial state at that
+constant drive (no physics: one compiled program, vmapped over the levels). Plotted: each
+oscillator's phase relative to the middle at the end, filled where it is locked (its
+relative phase moved less than 0.05 rad over the last 2 s), hollow where it still drifts,
+and its amplitude $r$. `benchmarks/drive_sweep.py` draws the same with 25 levels swept up and
+down (`docs/img/drive-sweep.png`: the two sweeps agree, no hysteresis)."""),
+    ("code", """levels = np.union1d(np.linspace(0.5, 3.5, 31 if FULL else 13), np.linspace(1.0, 1.2, 9 if FULL else 5))  # denser where q fades
+n_settle, n_last = round(10.0 / config.T), round(2.0 / config.T)
+
+
+@jax.jit
+@jax.vmap
+def settle(d):
+    traj = network.rollout(drive.at(P, d), config.init, config.T, n_settle)
+    return traj.state.phi[-n_last:], traj.state.r[-1]
+
+
+phi, r = (np.asarray(a, float) for a in settle(levels))
+rel = np.unwrap(phi - phi[..., :1], axis=1)  # (levels, last steps, oscillators), rad
+spread = rel.max(axis=1) - rel.min(axis=1)
+locked = spread < 0.05
+final = np.degrees(np.angle(np.exp(1j * rel[:, -1])))
+fig, (ax, ax_r) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, height_ratios=[2, 1])
+for n in ("left", "right", "q"):
+    i = I[n]
+    ax.plot(levels, final[:, i], "-", color=f"C{i}", lw=0.6, alpha=0.5)
+    ax.plot(levels[locked[:, i]], final[locked[:, i], i], "o", color=f"C{i}", label=f"{n} − middle, locked")
+    ax.plot(levels[~locked[:, i]], final[~locked[:, i], i], "o", mfc="none", color=f"C{i}", label=f"{n} − middle, drifting")
+for ax_ in (ax, ax_r):
+    ax_.axvspan(levels[0], 1.0, color="C3", alpha=0.07); ax_.axvspan(1.2, levels[-1], color="C2", alpha=0.07)
+    ax_.grid(alpha=0.3)
+ax.set_yticks(range(-180, 181, 90)); ax.set_ylabel("phase − middle's (deg)"); ax.legend(fontsize=7, ncol=3)
+ax.set_title("red: q strong, clockwise pattern; green: q off, forward pattern")
+for n, i in I.items():
+    ax_r.plot(levels, np.degrees(r[:, i]), ls="--" if n == "q" else "-", color=f"C{i}", label=n)
+ax_r.set_ylabel("amplitude r (deg)"); ax_r.set_xlabel("drive d"); ax_r.legend(fontsize=7, ncol=4)
+fig.tight_layout()
+print("    d   left  right      q (deg from middle)   r_q (deg)   drifting")
+for d, f, rr, lk in zip(levels, final, r, locked):
+    print(f"{d:5.3f} {f[1]:6.0f} {f[2]:6.0f} {f[3]:6.0f} {np.degrees(rr[3]):20.1f}   {[n for n, k in zip(names, lk) if not k]}")
+low, high = levels <= 1.0, levels >= 1.25
+assert locked[low | high, :3].all()  # the robot's three lock, except where q's and the middle's pulls balance
+assert np.all(np.abs(final[:, 1] + 90) < 5)  # the left: a quarter cycle behind, always
+assert np.all((final[low, 2] > -125) & (final[low, 2] < -75))  # right behind the middle: the cw turn
+assert np.all(np.abs(final[high, 2] - 90) < 10)  # right ahead of the middle: the forward walk
+assert np.all(r[high, 3] < 1e-3)  # q has faded"""),
+    ("md", """What the sweep says:
+
+- **$d \\le 1$**: `q` at full amplitude outpulls the middle on the right, which locks about a
+  quarter cycle *behind* the middle (−102°; the seed's cw gait has −90°): the clockwise turn.
+- **$1 < d < 1.2$**: `q`'s amplitude falls, the two pulls balance at other phases and the
+  right's lock swings round through ±180°; where they nearly cancel (d = 1.175, in the full
+  sweep) the right has not settled after 10 s.
+- **$d \\ge 1.2$**: `q` has faded to 0 and pulls no more; the middle alone locks the right a
+  quarter cycle *ahead* (+90°): the forward walk. `q`'s own phase still follows the middle,
+  but between 1.2 and about 1.4 the robot's frequency (still above `q`'s, which reached
+  `omega_hi` at 1.2) is too far from `q`'s for its weak coupling from the middle
+  ($|\\Delta\\omega| > w r_\\mathrm{middle} \\approx 1$ rad/s): `q` slips, harmlessly, since it has no
+  amplitude to pull with.
+- The left (a quarter cycle behind the middle) and every servo amplitude are the same at
+  every drive."""),
+    ("md", """## 3. The hexapod in MJX under a drive ramp
+`sim.evaluate` is the protocol of `cpgjax evaluate` (10 s of CPG alone at the drive of
+$t = 0$, then CPG and physics together), here with one start and the drive held at 1, ramped
+to 3 in 1 s and held there. As a command:
+`cpgjax evaluate --gait drive --seconds 4.5 --drive 0=1,1.5=1,2.5=3 --starts 1 --json`.
+The metrics come per drive segment."""),
+    ("code", """SECONDS, RAMP = (9.0, "0=1,3=1,5=3") if FULL else (4.5, "0=1,1.5=1,2.5=3")
+command = drive.parse(RAMP)
+res = sim.evaluate(robot, config, SECONDS, n_starts=1, drive=command, return_outputs=True)
+out = res.pop("outputs")
+print(f"{'t (s)':>10s} {'d':>9s} {'forward (cm)':>13s} {'yaw (deg)':>10s}  fell")
+for s in res["segments"]:
+    print(f"{s['t0']:4.1f}-{s['t1']:4.1f} {s['d0']:4.1f}-{s['d1']:3.1f} {100 * s['forward_m']:13.1f} {np.degrees(s['yaw_rad']):10.1f}  {s['fell']}")
+turn, walk = res["segments"][0], res["segments"][-1]
+assert turn["yaw_rad"] < -0.4 and abs(turn["forward_m"]) < 0.03  # turns clockwise in place
+assert walk["forward_m"] > 0.04 and abs(walk["yaw_rad"]) < 0.3  # then walks straight
+assert not res["fell"] and not res["diverged"]"""),
+    ("code", """plant = sim.load_plant(robot)
+t = np.arange(out.heading.shape[1]) * plant.T  # pose samples, 0 = the end of the warm-up
+yaw = np.unwrap(out.heading[0]) - out.heading[0, 0]
+xy = out.pos[0, :, :2] - out.pos[0, 0, :2]
+# distance walked along the torso's own heading at each step (its initial heading is meaningless after the turn)
+h = out.heading[0, :-1]
+forward = np.r_[0.0, np.cumsum(np.sum(np.diff(xy, axis=0) * np.stack([np.cos(h), np.sin(h)], axis=1), axis=1))]
+phase = np.degrees(np.angle(np.exp(1j * (out.phase[0] - out.phase[0, :, :1]))))  # CPG phases in the run, steps 1..n
+fig, axes = plt.subplot_mosaic([["d", "xy"], ["yaw", "xy"], ["fwd", "xy"], ["phase", "xy"]], figsize=(12, 7.5),
+                               width_ratios=[2, 1], sharex=False)
+axes["d"].plot(t, command.at(t), color="k"); axes["d"].set_ylabel("drive d")
+axes["yaw"].plot(t, np.degrees(yaw), color="C3"); axes["yaw"].set_ylabel("yaw (deg, ccw +)")
+axes["fwd"].plot(t, 100 * forward, color="C2"); axes["fwd"].set_ylabel("walked forward (cm)")
+for n in ("left", "right"):
+    axes["phase"].plot(t[1:], phase[:, I[n]], ".", ms=1.5, color=f"C{I[n]}", label=f"{n} − middle")
+axes["phase"].set_yticks(range(-180, 181, 90)); axes["phase"].set_ylabel("CPG phase (deg)")
+axes["phase"].legend(fontsize=7, markerscale=6); axes["phase"].set_xlabel("time after the warm-up (s)")
+for k in ("d", "yaw", "fwd", "phase"):
+    axes[k].grid(alpha=0.3)
+    if k != "d":
+        axes[k].sharex(axes["d"])
+    for tb in command.times[1:]:
+        axes[k].axvline(tb, color="k", ls=":", lw=0.8)
+sc = axes["xy"].scatter(100 * xy[:, 0], 100 * xy[:, 1], c=command.at(t), s=3, cmap="viridis")
+axes["xy"].set_aspect("equal", adjustable="datalim"); axes["xy"].set_xlabel("x (cm)"); axes["xy"].set_ylabel("y (cm)")
+axes["xy"].set_title("torso from above"); fig.colorbar(sc, ax=axes["xy"], label="drive d", shrink=0.6)
+fig.tight_layout()"""),
+    ("md", """## 4. The transition as a video
+MuJoCo's offscreen renderer (OSMesa here) draws the run, the camera following the torso,
+with the time and drive written on each frame; `cpgjax render --gait drive --drive 0=1,1.5=1,2.5=3
+--seconds 4.5 --out drive.mp4` renders the same run without the labels."""),
+    ("code", """from PIL import Image as PILImage, ImageDraw
+
+FPS, SIZE = (12.5, (320, 240)) if FULL else (5.0, (160, 120))
+every = round(1 / (FPS * plant.T))  # CPG steps per frame: the video plays in real time
+rows = np.arange(every - 1, out.qpos.shape[1], every)  # qpos row k is the pose after step k + 1
+frames = render.render_frames(plant.mj_model, out.qpos[0, rows], *SIZE, distance=0.3, track_body=plant.torso)
+for f, k in zip(frames, rows):
+    tk = (k + 1) * plant.T
+    img = PILImage.fromarray(f)
+    draw = ImageDraw.Draw(img)
+    draw.rectangle((0, 0, SIZE[0], 13), fill=(0, 0, 0))
+    draw.text((3, 1), f"t {tk:4.1f} s  drive {float(command.at(tk)):.2f}", fill=(255, 255, 255))
+    f[:] = np.asarray(img)
+video = OUT / "drive_transition.mp4"
+render.write_video(frames, video, 1 / (every * plant.T))
+print(f"{video.name}: {len(frames)} frames, {video.stat().st_size / 1e3:.0f} kB")
+assert video.read_bytes()[4:8] == b"ftyp"  # an MP4 container
+display(Video(str(video), embed=True, width=2 * SIZE[0], html_attributes="controls autoplay loop muted"))
+pick = np.linspace(0, len(frames) - 1, 5).round().astype(int)
+fig, axes = plt.subplots(1, len(pick), figsize=(2.6 * len(pick), 2.3))
+for ax, j in zip(axes, pick):
+    ax.imshow(frames[j]); ax.set_axis_off()
+fig.suptitle("frames of the video, turning (d = 1) to walking (d = 3)", fontsize=10)
+fig.tight_layout()"""),
+]
+
+
 NOTEBOOKS = {
     "01_cpg_basics.ipynb": CPG_BASICS,
     "02_hexapod_mjx.ipynb": HEXAPOD_MJX,
     "03_optimisation.ipynb": OPTIMISATION,
     "04_export.ipynb": EXPORT,
+    "05_drive.ipynb": DRIVE,
 }
 
 
