@@ -612,19 +612,22 @@ assert np.all(r[high, 3] < 1e-3)  # q has faded"""),
     ("md", """## 3. The hexapod in MJX under a drive ramp
 `sim.evaluate` is the protocol of `cpgjax evaluate` (10 s of CPG alone at the drive of
 $t = 0$, then CPG and physics together), here with one start and the drive held at 1, ramped
-to 3 in 1 s and held there. As a command:
-`cpgjax evaluate --gait drive --seconds 4.5 --drive 0=1,1.5=1,2.5=3 --starts 1 --json`.
-The metrics come per drive segment."""),
+to 3 and held there. As a command:
+`cpgjax evaluate --gait drive --seconds 4.5 --drive 0=1,1.5=1,2.5=3 --starts 1 --json`
+(the full version: `--seconds 9 --drive 0=1,3=1,5=3`). The metrics come per drive segment."""),
     ("code", """SECONDS, RAMP = (9.0, "0=1,3=1,5=3") if FULL else (4.5, "0=1,1.5=1,2.5=3")
 command = drive.parse(RAMP)
 res = sim.evaluate(robot, config, SECONDS, n_starts=1, drive=command, return_outputs=True)
 out = res.pop("outputs")
-print(f"{'t (s)':>10s} {'d':>9s} {'forward (cm)':>13s} {'yaw (deg)':>10s}  fell")
+print(f"{'t (s)':>10s} {'d':>9s} {'forward (cm)':>13s} {'yaw (deg)':>10s} {'(cm/s)':>7s} {'(deg/s)':>8s}  fell")
 for s in res["segments"]:
-    print(f"{s['t0']:4.1f}-{s['t1']:4.1f} {s['d0']:4.1f}-{s['d1']:3.1f} {100 * s['forward_m']:13.1f} {np.degrees(s['yaw_rad']):10.1f}  {s['fell']}")
+    dt = s["t1"] - s["t0"]
+    print(f"{s['t0']:4.1f}-{s['t1']:4.1f} {s['d0']:4.1f}-{s['d1']:3.1f} {100 * s['forward_m']:13.1f} {np.degrees(s['yaw_rad']):10.1f} "
+          f"{100 * s['forward_m'] / dt:7.1f} {np.degrees(s['yaw_rad']) / dt:8.1f}  {s['fell']}")
 turn, walk = res["segments"][0], res["segments"][-1]
-assert turn["yaw_rad"] < -0.4 and abs(turn["forward_m"]) < 0.03  # turns clockwise in place
-assert walk["forward_m"] > 0.04 and abs(walk["yaw_rad"]) < 0.3  # then walks straight
+rate = {k: {m: seg[m] / (seg["t1"] - seg["t0"]) for m in ("forward_m", "yaw_rad")} for k, seg in (("turn", turn), ("walk", walk))}
+assert rate["turn"]["yaw_rad"] < -0.4 and abs(turn["forward_m"]) < 0.03  # turns clockwise in place (seed's cw: -0.64 rad/s)
+assert rate["walk"]["forward_m"] > 0.02 and abs(rate["walk"]["yaw_rad"]) < 0.15  # then walks, nearly straight
 assert not res["fell"] and not res["diverged"]"""),
     ("code", """plant = sim.load_plant(robot)
 t = np.arange(out.heading.shape[1]) * plant.T  # pose samples, 0 = the end of the warm-up
@@ -656,7 +659,8 @@ fig.tight_layout()"""),
     ("md", """## 4. The transition as a video
 MuJoCo's offscreen renderer (OSMesa here) draws the run, the camera following the torso,
 with the time and drive written on each frame; `cpgjax render --gait drive --drive 0=1,1.5=1,2.5=3
---seconds 4.5 --out drive.mp4` renders the same run without the labels."""),
+--seconds 4.5 --fps 5 --size 160x120 --out drive.mp4` renders the small version's run without
+the labels."""),
     ("code", """from PIL import Image as PILImage, ImageDraw
 
 FPS, SIZE = (12.5, (320, 240)) if FULL else (5.0, (160, 120))
