@@ -526,7 +526,7 @@ middle pulls it towards the forward pattern (a quarter cycle ahead of the middle
 towards the clockwise pattern (a quarter cycle behind). The right panel shows both pulls at
 the settled amplitudes $r = R(d)$: `q`'s wins at low drive and is gone above 1.2."""),
     ("code", """grid = np.linspace(0.0, 4.0, 401)
-omega, R, X = (np.asarray(a) for a in jax.vmap(lambda d: drive.evaluate(P, d))(grid))
+omega, R, _ = (np.asarray(a) for a in jax.jit(jax.vmap(lambda d: drive.evaluate(P, d)))(grid))  # X: 0 at every drive
 pull_m = P.w[I["right"], I["middle"]] * R[:, I["middle"]]
 pull_q = P.w[I["right"], I["q"]] * R[:, I["q"]]
 fig, axes = plt.subplots(1, 3, figsize=(13, 3.4))
