@@ -493,9 +493,9 @@ clockwise in place, at $d = 3$ it walks forward.
 3. The hexapod in MJX under a drive ramp 1 → 3: the turn, then the walk.
 4. The transition as a video.
 
-By default this runs a small version (a 4.5 s run, 13 drive levels, a 5 fps video of
+By default this runs a small version (a 4.5 s run, 17 drive levels, a 5 fps video of
 160×120 pixels) so that the test suite executes it in seconds; `CPGJAX_NOTEBOOK_FULL=1` runs
-a 9 s run, 31 levels and a 12.5 fps video of 320×240."""),
+a 9 s run, 37 levels and a 12.5 fps video of 320×240."""),
     ("code", SETUP),
     ("code", """import numpy as np
 import matplotlib.pyplot as plt
@@ -517,8 +517,8 @@ print("couplings into right: from middle", round(float(P.w[I['right'], I['middle
     ("md", """## 1. The drive maps
 Each oscillator's $\\omega$ and $R$ are linear in $d$ between its thresholds `d_lo` and `d_hi`
 and held outside. The robot's three slow from 11.98 to 10.28 rad/s between $d = 1$ and 2;
-their amplitudes do not change. `q` has the same frequencies but its amplitude falls from
-1 rad at $d = 1$ to 0 at $d = 1.2$.
+their amplitudes do not change. `q` starts and ends at the same frequencies but gets there
+by $d = 1.2$ already, where its amplitude, 1 rad at $d = 1$, has fallen to 0.
 
 In the phase model oscillator $j$ pulls on $i$ with strength $w_{ij} r_j$, the sender's
 amplitude times the coupling. The right oscillator has two senders with opposite aims: the
@@ -552,9 +552,10 @@ At each drive level the four oscillators run 10 s from the gait's initial state 
 constant drive (no physics: one compiled program, vmapped over the levels). Plotted: each
 oscillator's phase relative to the middle at the end, filled where it is locked (its
 relative phase moved less than 0.05 rad over the last 2 s), hollow where it still drifts,
-and its amplitude $r$. `benchmarks/drive_sweep.py` draws the same with 25 levels swept up and
-down (`docs/img/drive-sweep.png`: the two sweeps agree, no hysteresis)."""),
-    ("code", """levels = np.union1d(np.linspace(0.5, 3.5, 31 if FULL else 13), np.linspace(1.0, 1.2, 9 if FULL else 5))  # denser where q fades
+and its amplitude $r$. `benchmarks/drive_sweep.py` draws the same swept up and then down, each
+level starting from the last one's state (`docs/img/drive-sweep.png`: the two sweeps agree
+for the robot's three, no hysteresis)."""),
+    ("code", """levels = np.unique(np.round(np.r_[np.linspace(0.5, 3.5, 31 if FULL else 13), np.linspace(1.0, 1.2, 9 if FULL else 5)], 6))  # denser where q fades
 n_settle, n_last = round(10.0 / config.T), round(2.0 / config.T)
 
 
