@@ -1,4 +1,4 @@
-"""Braitenberg phototaxis of the boxfish (cpgjax/fish3.py, docs/fish.md): the light ten
+"""Braitenberg phototaxis of the boxfish (cpgjax/robots/fish3.py, docs/fish.md): the light ten
 body lengths to the fish's left (90 degrees off its heading), each light sensor
 releasing the opposite pectoral fin's brake; and the same with the sensors swapped.
 
@@ -24,7 +24,8 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from cpgjax import cache, fish3, network, sim
+from cpgjax import cache, network, sim
+from cpgjax.robots import fish3
 
 FIGURE = Path(__file__).resolve().parents[1] / "docs" / "img" / "fish-phototaxis.png"
 WIRINGS = fish3.PHOTOTAXIS  # normal, swapped

@@ -5,7 +5,7 @@ in deep water (d > 3), and the drive ramp in the standard pool world.
     python benchmarks/salamander.py [--seconds 6] [--warmup 5] [--ramp-seconds 30]
                                     [--figure docs/img/salamander_drive.png] [--no-record]
 
-Part 1 runs every drive in one compiled program (cpgjax.salamander.rollouts, one start
+Part 1 runs every drive in one compiled program (cpgjax.robots.salamander.rollouts, one start
 each): the body wave over the run's last half, the speed over its last two thirds with
 the head's position averaged over one cycle (the robot has settled: risen to the
 surface in water). Part 2 is ``cpgjax evaluate --robot salamander --gait walk --drive
@@ -27,7 +27,7 @@ import numpy as np
 
 from cpgjax import cache, media, sim
 from cpgjax import drive as drive_mod
-from cpgjax import salamander as sal
+from cpgjax.robots import salamander as sal
 
 WALK = (1.5, 2.0, 2.5, 3.0)
 SWIM = (3.5, 4.0, 4.5, 5.0)

@@ -251,7 +251,7 @@ def load_plant(robot: Robot, T: float = DEFAULT_T) -> Plant:
 def world_medium(plant: Plant, world: str | None = None):
     """The :class:`cpgjax.media.Medium` of a named world (:data:`cpgjax.media.WORLDS`)
     for this plant's links; None for dry ground. Without a name, the robot's own: a
-    swimmer's ``water`` (:mod:`cpgjax.fish3`), else its ``world``."""
+    swimmer's ``water`` (:mod:`cpgjax.robots.fish3`), else its ``world``."""
     from cpgjax import media
 
     if world is None:

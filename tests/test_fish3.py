@@ -1,4 +1,4 @@
-"""The boxfish robot (mjcf/fish3.xml, cpgjax/fish3.py) in its water (cpgjax/media.py).
+"""The boxfish robot (mjcf/fish3.xml, cpgjax/robots/fish3.py) in its water (cpgjax/media.py).
 
 MuJoCo C: the model floats, upright, and swims with the water's forces applied by
 hand, and replays an MJX run's controls to the same trajectory. MJX: one compiled program (module fixture) runs every case vmapped, 6 s each,
@@ -15,7 +15,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from cpgjax import fish3, media, network, params, robots, sim
+from cpgjax import media, network, params, robots, sim
+from cpgjax.robots import fish3
 from cpgjax.errors import InputError
 
 SECONDS = 6.0

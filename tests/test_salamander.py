@@ -1,7 +1,7 @@
 """The salamander model (mjcf/salamander.xml) in MuJoCo C and MJX, on the ground and in
 the pool (cpgjax/media.py through ``sim.rollout(medium=)``).
 
-The registry robot (cpgjax/salamander.py) with Ijspeert's drive-map network. One
+The registry robot (cpgjax/robots/salamander.py) with Ijspeert's drive-map network. One
 compiled MJX program (module fixture): five cases vmapped over the drive, the water and
 the initial phases, 6 s each after a 3 s CPG warm-up: at rest on dry ground, walking on
 dry ground (d = 2; replayed in MuJoCo C for parity), at rest in water (floating),
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cpgjax import media, network, robots, sim
-from cpgjax import salamander as sal
+from cpgjax.robots import salamander as sal
 from cpgjax.params import CPGParams, CPGState
 
 ROBOT = sal.SALAMANDER

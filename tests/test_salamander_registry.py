@@ -1,5 +1,5 @@
 """The salamander as a registry robot, physics-free: joint maps that combine oscillators
-or read phases (cpgjax/robots.py), the plant's mix matrices and controls, feet taken
+or read phases (cpgjax/robots/), the plant's mix matrices and controls, feet taken
 from the robot's own bodies (a pool floor that is a box), worlds, the exporter's
 refusal, jobs and CLI arguments. No MJX rollout is compiled here (tests/test_salamander.py
 has the one)."""
@@ -11,7 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from cpgjax import jobs, media, networks, robots, salamander, sim
+from cpgjax import jobs, media, networks, robots, sim
+from cpgjax.robots import salamander
 from cpgjax.errors import ExportError, InputError, JobError, ModelError
 
 SAL = robots.get_robot("salamander")

@@ -2,7 +2,7 @@
 
 Two facts meet here, from two places:
 
-* the robot registry (cpgjax/robots.py, the simulator's map): the joint angle the
+* the robot registry (cpgjax/robots/, the simulator's map): the joint angle the
   simulator commands, ``q = clip(sign * theta + offset, lo, hi)`` with ``[lo, hi]``
   the MJCF joint range intersected with the ctrlrange and the map's clamp
   (:func:`cpgjax.robots.resolve`, the function the simulator uses);

@@ -28,7 +28,7 @@ import numpy as np
 from cpgjax import networks
 from cpgjax.errors import InputError
 from cpgjax.params import CPGConfig
-from cpgjax.robots import JointMap, Robot
+from cpgjax.robots.registry import JointMap, Robot
 
 BODY_JOINTS = 6  # actuated yaw joints, head to tail
 LIMBS = ("limb_lf", "limb_rf", "limb_lh", "limb_rh")  # oscillator = actuator name
@@ -137,7 +137,7 @@ def rollouts(levels, waters, seconds: float, warmup: float = 0.0, shift: float =
     config = gait("walk") if config is None else config
     n, n_warm = plant.steps(seconds), plant.steps(warmup)
     links = media.links_from_model(plant.mj_model)
-    f32 = lambda tree: jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), tree)  # noqa: E731
+    f32 = lambda tree: jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), tree)
     params, init = f32(config.params), f32(config.init)
     quiet = f32(sim.build_events(plant, n, n_osc=config.n, drive=np.zeros(n)))
     shifts = jnp.asarray([shift], jnp.float32)
@@ -160,9 +160,3 @@ def stack_waters(waters):
     import jax
 
     return jax.tree.map(lambda *a: np.stack([np.asarray(x, np.float32) for x in a]), *waters)
-
-
-# Registers itself; cpgjax.robots imports this module at its end (either may be imported first).
-from cpgjax import robots as _robots  # noqa: E402
-
-_robots.ROBOTS[SALAMANDER.name] = SALAMANDER

@@ -1,6 +1,7 @@
 """The robot registry: which MJCF model, which actuator each oscillator drives and how.
 
-Joint names, signs, offsets and limits live here and nowhere else. A set-point
+Joint names, signs, offsets and limits live in the registry (this module's classes,
+filled in by one module per robot) and nowhere else. A set-point
 ``theta`` from oscillator i becomes the actuator's control
 
     ctrl = clip(sign * theta + offset, lo, hi)
@@ -11,42 +12,29 @@ linear combination of oscillators, ``theta = sum_k w_k theta_k`` (the salamander
 joint is its left minus its right oscillator), and may read the oscillators' phases
 instead of their outputs (``source="phase"``: a joint that rotates continuously with
 the phase, the salamander's limbs). Robots with such maps list their network's
-oscillators (``Robot.network``); their definitions live in modules of their own
-(:mod:`cpgjax.salamander`), registered at the end of this file.
+oscillators (``Robot.network``).
 
-hexapod3 sign conventions (from the mechanism's geometry; the MJCF's joint axes are
-plain right-hand-rule axes, x forward, y left, z up):
-
-* ``left``, ``right``: a positive set-point swings that side's legs forward (feet
-  towards +x). The left legs stand at +y, so a forward swing is a negative rotation
-  about +z (sign -1); the right legs stand at -y (sign +1). This is the usual mirrored
-  servo mounting (or ``write(90 + theta)`` on one side and ``90 - theta`` on the other).
-* ``middle``: a positive set-point presses the left middle foot down, lifting the left
-  front and back feet, so the right front and back feet and the left middle foot carry
-  the robot. That is a negative roll about +x (sign -1).
-
-The seed does not state either convention. These are the ones under which the seed's
-forward row walks forward (its stance side sweeps backward while the other side is
-lifted); with the middle sign flipped, forward and backward swap, and with the two side
-signs equal, the walking rows turn in place and the turning rows walk. docs/sim.md
-holds the reasoning and the measured displacements.
+This module holds what every robot is made of (:class:`JointMap`, :class:`Robot`) and
+how a map is resolved against a MuJoCo model (:func:`resolve`); each robot is a module
+of its own beside it (:mod:`cpgjax.robots.hexapod3`, ``salamander``, ``fish3``), and
+:mod:`cpgjax.robots` lists them (``ROBOTS``, ``get_robot``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
-from cpgjax import gaits
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig
 
 if TYPE_CHECKING:  # MuJoCo's C library, imported where a model is read (never MJX here)
     import mujoco
 
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parents[1]  # cpgjax/
 
 
 def mjcf_path(filename: str) -> Path:
@@ -239,32 +227,6 @@ class Robot:
         )
 
 
-HEXAPOD3 = Robot(
-    name="hexapod3",
-    mjcf="hexapod3.xml",
-    joints=(
-        JointMap("middle", "middle", sign=-1.0),
-        JointMap("left", "left", sign=-1.0),
-        JointMap("right", "right", sign=1.0),
-    ),
-    torso="torso",
-    gaits=gaits.BUILTIN,
-    gait_fn=gaits.hexapod_gait,
-    description="the seed's 3-servo micro hexapod (Thingiverse thing:5156), SG90-class servos",
-    feet=("foot_lf", "foot_lb", "foot_rf", "foot_rb", "foot_ml", "foot_mr"),
-    imu="imu",
-)
-
-ROBOTS: dict[str, Robot] = {HEXAPOD3.name: HEXAPOD3}
-
-
-def get_robot(name: str) -> Robot:
-    try:
-        return ROBOTS[name]
-    except KeyError:
-        raise InputError(f"unknown robot '{name}' (choose from {', '.join(ROBOTS)})") from None
-
-
 # --------------------------------------------------------------------------- against a model
 # The simulator (cpgjax.sim) and the firmware export (cpgjax.export) both resolve a
 # map here, with MuJoCo's C model only, so the board clamps where the simulator does.
@@ -332,9 +294,3 @@ def resolve_robot(robot: Robot) -> tuple[Resolved, ...]:
     """Every joint map of ``robot`` against its own MJCF (read with MuJoCo's C library)."""
     m = load_model(robot.mjcf_path)
     return tuple(resolve(m, jm, robot.mjcf) for jm in robot.joints)
-
-
-# Robots defined in modules of their own, which add themselves to ROBOTS: imported
-# last, as they build on the classes above (and may be imported first themselves).
-from cpgjax import fish3 as _fish3  # noqa: E402, F401
-from cpgjax import salamander as _salamander  # noqa: E402, F401

@@ -44,11 +44,11 @@ import math
 
 import numpy as np
 
-from cpgjax import media, robots
+from cpgjax import media
 from cpgjax.errors import InputError
 from cpgjax.feedback import Feedback, Spec
 from cpgjax.params import CPGConfig, CPGParams, CPGState, validate
-from cpgjax.robots import JointMap, Robot
+from cpgjax.robots.registry import JointMap, Robot
 
 JOINTS = ("caudal", "pectoral_l", "pectoral_r")
 BODY_LENGTH = 0.29  # m, nose to the caudal fin's trailing edge at rest (mjcf/fish3.xml)
@@ -167,5 +167,3 @@ FISH3 = Swimmer(
     light="light",
     light_distance=LIGHT_DISTANCE,
 )
-
-robots.ROBOTS[FISH3.name] = FISH3
