@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from cpgjax import cache, network, sim
+from cpgjax import cache, media, network, sim
 from cpgjax.robots import fish3
 
 FIGURE = Path(__file__).resolve().parents[1] / "docs" / "img" / "fish-phototaxis.png"
@@ -38,7 +38,7 @@ def light_position(plant) -> np.ndarray:
 
 def run(seconds: float):
     plant = sim.load_plant(fish3.FISH3)
-    medium = sim.default_medium(plant)
+    medium = media.default_medium(plant)
     n = plant.steps(seconds)
     batch = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]),
                          *[fish3.params(w) for w in WIRINGS])

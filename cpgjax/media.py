@@ -29,6 +29,7 @@ reads a MuJoCo model (host side, numpy, once).
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -117,6 +118,30 @@ def world(name: str, links: Links) -> Medium | None:
     if name == "pool":
         return pool(links)
     raise InputError(f"unknown world '{name}' (choose from {', '.join(WORLDS)})")
+
+
+_world = world  # world_medium's argument shadows the name
+
+
+@functools.lru_cache(maxsize=16)
+def world_medium(plant, world: str | None = None) -> Medium | None:
+    """The :class:`Medium` of a named world (:data:`WORLDS`) for a plant's links (a
+    :class:`cpgjax.sim.Plant`: its ``robot`` and ``mj_model``); None for dry ground.
+    Without a name, the robot's own: a swimmer's ``water`` (:mod:`cpgjax.robots.fish3`),
+    else its ``world``. Cached per plant and world (a plant hashes by identity)."""
+    if world is None:
+        water = getattr(plant.robot, "water", None)
+        if water is not None:
+            return Medium(water, links_from_model(plant.mj_model))
+        world = plant.robot.world
+    if world not in WORLDS:
+        raise InputError(f"unknown world '{world}' (choose from {', '.join(WORLDS)})")
+    return _world(world, links_from_model(plant.mj_model))
+
+
+def default_medium(plant) -> Medium | None:
+    """The medium the robot lives in (:func:`world_medium` without a name)."""
+    return world_medium(plant)
 
 
 # --------------------------------------------------------------------------- the maths

@@ -44,6 +44,7 @@ import numpy as np
 
 from cpgjax import drive as drive_mod
 from cpgjax import network, objectives, robots, sensors
+from cpgjax.media import default_medium, world_medium
 from cpgjax.errors import InputError, ModelError
 from cpgjax.params import CPGConfig, CPGParams, CPGState
 
@@ -245,23 +246,6 @@ def load_model(path) -> mujoco.MjModel:
 def load_plant(robot: Robot, T: float = DEFAULT_T) -> Plant:
     """The registry robot's plant (cached: one per robot and T per process)."""
     return plant_from_model(robot, load_model(robot.mjcf_path), T)
-
-
-@functools.lru_cache(maxsize=16)
-def world_medium(plant: Plant, world: str | None = None):
-    """The :class:`cpgjax.media.Medium` of a named world (:data:`cpgjax.media.WORLDS`)
-    for this plant's links; None for dry ground. Without a name, the robot's own: a
-    swimmer's ``water`` (:mod:`cpgjax.robots.fish3`), else its ``world``."""
-    from cpgjax import media
-
-    if world is None:
-        water = getattr(plant.robot, "water", None)
-        if water is not None:
-            return media.Medium(water, media.links_from_model(plant.mj_model))
-        world = plant.robot.world
-    if world not in media.WORLDS:
-        raise InputError(f"unknown world '{world}' (choose from {', '.join(media.WORLDS)})")
-    return media.world(world, media.links_from_model(plant.mj_model))
 
 
 def check_differentiable(plant: Plant) -> None:
@@ -512,16 +496,11 @@ def phase_shifts(seed: int, n_starts: int, dtype=jnp.float32):
     return (jnp.arange(n_starts, dtype=dtype) + u) * (2 * jnp.pi / n_starts)
 
 
-def default_medium(plant: Plant):
-    """The medium the robot lives in (:func:`world_medium` without a name)."""
-    return world_medium(plant)
-
-
 def run_starts(plant: Plant, params: CPGParams, init: CPGState, shifts, n_steps: int, n_warm: int,
                events: Events | None = None, model=None, **rollout_kw) -> SimOut:
     """The evaluation protocol's rollouts, one per phase shift; SimOut leaves get a
     leading axis of len(shifts). They run in the robot's medium
-    (:func:`default_medium`) unless ``rollout_kw`` names one."""
+    (:func:`cpgjax.media.default_medium`) unless ``rollout_kw`` names one."""
 
     warm = warm_up(params, init, plant.T, n_warm, None if events is None or events.drive is None else events.drive[0])
     rollout_kw.setdefault("medium", default_medium(plant))

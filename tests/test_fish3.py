@@ -35,7 +35,7 @@ def plant():
 
 @pytest.fixture(scope="module")
 def runs(plant):
-    medium = sim.default_medium(plant)
+    medium = media.default_medium(plant)
     n = plant.steps(SECONDS)
     batch = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]), *[_params(g) for g in CASES])
 
@@ -56,7 +56,7 @@ def runs(plant):
 def test_registry_and_water(plant):
     assert robots.get_robot("fish3") is fish3.FISH3
     assert fish3.FISH3.water == fish3.WATER
-    medium = sim.default_medium(plant)
+    medium = media.default_medium(plant)
     assert medium.water.surface_z == fish3.WATER.surface_z
     # every body but the world is a link the water sees
     assert list(medium.links.body) == list(range(1, plant.mj_model.nbody))

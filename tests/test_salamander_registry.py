@@ -110,14 +110,14 @@ def test_feet_are_the_robots_not_a_box_floor():
 
 
 def test_worlds(plant):
-    assert sim.world_medium(plant, "ground") is None
-    water = sim.world_medium(plant, "water")
+    assert media.world_medium(plant, "ground") is None
+    water = media.world_medium(plant, "water")
     assert water.water.surface_z == media.DEEP and water.water.shore_x == -np.inf
-    pool = sim.world_medium(plant)  # the robot's own: the pool
+    pool = media.world_medium(plant)  # the robot's own: the pool
     assert pool.water.shore_x == 1.0 and pool.water.surface_z == 0.12
     assert pool.links.body.tolist() == list(range(1, plant.mj_model.nbody))
     with pytest.raises(InputError, match="unknown world 'lava' \\(choose from ground, water, pool\\)"):
-        sim.world_medium(plant, "lava")
+        media.world_medium(plant, "lava")
 
 
 def test_export_refuses_combined_maps():

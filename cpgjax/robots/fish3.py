@@ -34,7 +34,7 @@ Swapping the sensors turns it away.
 
 The fish lives in water: :class:`Swimmer` is a registry robot with the water it
 swims in (cpgjax.media), which the simulator's evaluation protocol applies unless a
-caller passes another medium (:func:`cpgjax.sim.default_medium`).
+caller passes another medium (:func:`cpgjax.media.default_medium`).
 """
 
 from __future__ import annotations
