@@ -45,6 +45,7 @@ def main(argv=None):
     if a.x64:
         jax.config.update("jax_enable_x64", True)
     from cpgjax import objectives, robots, sim
+    from cpgjax.params import CPGState
 
     dtype = jnp.float64 if a.x64 else jnp.float32
     robot = robots.get_robot("hexapod3")
@@ -53,7 +54,7 @@ def main(argv=None):
     n_warm = plant.steps(a.warmup)
     shifts = sim.phase_shifts(0, a.starts, dtype)
     base_cfg = robot.gait("forward")
-    init = sim.CPGState(*(jnp.asarray(x, dtype) for x in base_cfg.init))
+    init = CPGState(*(jnp.asarray(x, dtype) for x in base_cfg.init))
 
     def obj(params, model):
         outs = sim.run_starts(plant, params, init, shifts, n_steps, n_warm, None, model,

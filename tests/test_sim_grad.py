@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from cpgjax import network, objectives, robots, sim
+from cpgjax.params import CPGState
 
 ROBOT = robots.get_robot("hexapod3")
 SECONDS = 1.0
@@ -95,7 +96,7 @@ def test_gradient_through_model_fields_and_initial_state():
     plant = sim.load_plant(ROBOT)
     cfg = ROBOT.gait("forward")
     params = sim._as_params(cfg.params, jnp.float32)
-    warm = sim.warm_up(params, sim.CPGState(*(jnp.asarray(a, jnp.float32) for a in cfg.init)), plant.T, 1000)
+    warm = sim.warm_up(params, CPGState(*(jnp.asarray(a, jnp.float32) for a in cfg.init)), plant.T, 1000)
     shifts = sim.phase_shifts(0, 4)
     n = plant.steps(0.5)
     side = jnp.asarray([1.0, 1.0, 1.0, 1.0, 0.0, 0.0], jnp.float32)
