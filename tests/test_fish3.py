@@ -1,4 +1,4 @@
-"""The boxfish robot (mjcf/fish3.xml, cpgjax/fish3.py) in its water (cpgjax/media.py).
+"""The boxfish robot (mjcf/fish3.xml, cpgjax/robots/fish3.py) in its water (cpgjax/media.py).
 
 MuJoCo C: the model floats, upright, and swims with the water's forces applied by
 hand, and replays an MJX run's controls to the same trajectory. MJX: one compiled program (module fixture) runs every case vmapped, 6 s each,
@@ -15,7 +15,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from cpgjax import fish3, media, network, params, robots, sim
+from cpgjax import media, network, params, robots, sim
+from cpgjax.robots import fish3
 from cpgjax.errors import InputError
 
 SECONDS = 6.0
@@ -34,7 +35,7 @@ def plant():
 
 @pytest.fixture(scope="module")
 def runs(plant):
-    medium = sim.default_medium(plant)
+    medium = media.default_medium(plant)
     n = plant.steps(SECONDS)
     batch = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]), *[_params(g) for g in CASES])
 
@@ -55,7 +56,7 @@ def runs(plant):
 def test_registry_and_water(plant):
     assert robots.get_robot("fish3") is fish3.FISH3
     assert fish3.FISH3.water == fish3.WATER
-    medium = sim.default_medium(plant)
+    medium = media.default_medium(plant)
     assert medium.water.surface_z == fish3.WATER.surface_z
     # every body but the world is a link the water sees
     assert list(medium.links.body) == list(range(1, plant.mj_model.nbody))
