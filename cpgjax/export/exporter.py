@@ -581,7 +581,7 @@ def render(configs, names, sources, mode: str, servos: list[Servo], sha: str, ro
         T_us=T_us,
         joint_enum=_enum("JOINT", cfg0.joints, "oscillators, in network order"),
         gait_enum=_enum("GAIT", names, "gaits, in export order"),
-        robot=_c.comment(f"robot '{robot}' (cpgjax/robots.py)" if robot else "no robot: servo k is oscillator k, sign +1"),
+        robot=_c.comment(f"robot '{robot}' (cpgjax/robots/)" if robot else "no robot: servo k is oscillator k, sign +1"),
         n_servos=len(servos),
         n_servos_alloc=max(len(servos), 1),
         servo_pins=", ".join(str(s.pin) for s in servos),
