@@ -107,6 +107,18 @@ class Feedback:
         return tuple(s.name for s in self.specs)
 
 
+def channels(specs) -> list[tuple[str, str]]:
+    """(sensor, source name) of every single sensor the specs read, in order of first
+    use: the channels a board reads (cpgjax.export.feedback_c) and a rollout records
+    (``rollout(record_sensors=True)``); each spec's reading is a signed sum of them."""
+    out: list[tuple[str, str]] = []
+    for spec in specs:
+        for name, _ in spec.sources():
+            if (spec.sensor, name) not in out:
+                out.append((spec.sensor, name))
+    return out
+
+
 def increment(fb: Feedback, readings, params, state):
     """The rates the feedback adds to the phase model's derivative: a state of the
     same type as ``state``, zeros where no term acts. ``readings``: (K,), one per spec."""

@@ -139,3 +139,16 @@ def reader(plant, specs: tuple[Spec, ...]):
         return jnp.stack([jnp.asarray(r(model, data), data.qpos.dtype) for r in reads])
 
     return read
+
+
+@functools.lru_cache(maxsize=32)
+def channel_reader(plant, chans: tuple[tuple[str, str], ...]):
+    """``read(model, data) -> (C,)``: each (sensor, name) channel alone (the firmware's
+    channels, :func:`cpgjax.feedback.channels`), in the units the specs sum: what a
+    rollout with ``record_sensors`` records and a board's ``cpg_read_sensors`` reads."""
+    reads = [_READERS[sensor](plant, ((name, 1.0),)) for sensor, name in chans]
+
+    def read(model, data):
+        return jnp.stack([jnp.asarray(r(model, data), data.qpos.dtype) for r in reads])
+
+    return read

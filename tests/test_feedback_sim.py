@@ -91,3 +91,77 @@ def test_tuned_contact_feedback_against_open_loop_under_pushes(runs):
     closed_m = float(np.mean(runs["tuned"]["forward_m"]))
     print(f"forward under pushes: open {open_m:.4f} m, closed {closed_m:.4f} m")
     assert closed_m > open_m, (open_m, closed_m)
+
+
+REPLAY = 200  # CPG steps (2 s) of the closed-loop rollout whose sensors the firmware replays
+# rad: the float32 CPG inside MJX against the C float update fed the same float32 readings
+# differ by rounding only (measured 3.5e-6 over the 200 steps, phases below 20 rad); a step
+# of latency in the replay moves the outputs by 9e-4, a wrong sign of the gains by 0.2.
+REPLAY_TOL = 5e-5
+
+
+@pytest.fixture(scope="module")
+def replay(job, tmp_path_factory):
+    """The job's Tegotae gait, warmed up (CPG alone, 10 s) so it walks from its first
+    step, run closed loop in MJX from that state recording its sensor channels, and
+    that gait (its init the warmed state) exported and fed the recorded trace."""
+    from cpgjax.export import export
+    from cpgjax.export.check import firmware_check
+
+    start = jobs.start_config(job)
+    plant = sim.load_plant(robots.get_robot(job.robot), float(start.T))
+    p = jax.tree.map(jnp.asarray, start.params)  # float32, as a rollout runs
+    init = jax.tree.map(jnp.asarray, start.init)
+    warm = sim.warm_up(p._replace(feedback=None), init, plant.T, 1000)
+    # Phases wrapped to [0, 2 pi), as the firmware keeps them: after 10 s they are near
+    # 60 rad, where float32's rounding alone moves the rollout's CPG 1.4e-4 rad from
+    # float64 in 2 s while the C (wrapping) stays within 2e-6 of it.
+    warm = warm._replace(phi=jnp.mod(warm.phi, 2 * jnp.pi))
+    cfg = start.replace(init=type(start.init)(*(np.asarray(a, np.float64) for a in warm)))
+
+    @jax.jit
+    def run(params, state):
+        data = sim.initial_data(plant, network.output(state), phi0=network.phase(state))
+        return sim.rollout(plant, params, state, data, REPLAY, remat=False, record_sensors=True)[2]
+
+    out = jax.device_get(run(p, warm))
+    folder = tmp_path_factory.mktemp("replay") / "teg"
+    export([cfg], folder, names=["teg"])
+    check = firmware_check(folder, steps=REPLAY, sketch=False, traces=True, sensor_trace=out.sensors)
+    return {"out": out, "check": check, "cfg": cfg}
+
+
+def test_firmware_fed_a_recorded_trace_follows_the_mjx_rollout(replay):
+    """Issue 14 item 5: the sensors the MJX rollout fed its CPG, replayed into the
+    exported firmware (host gcc and simavr), give the oscillator outputs the JAX CPG
+    had inside the rollout, within REPLAY_TOL. The recorded channels, summed as the
+    firmware sums them, are what the CPG was fed (the float32 step fed them repeats the
+    rollout's outputs); the feedback moves the outputs over 100 times the tolerance,
+    and the gains with the wrong sign or the trace a step late miss by over 10 times
+    it, so a firmware with either mistake fails."""
+    from cpgjax.export import feedback_c
+
+    out, r = replay["out"], replay["check"]
+    contact = out.sensors
+    assert r["sensor_channels"] == ["contact/foot_lf", "contact/foot_lb", "contact/foot_rf", "contact/foot_rb"]
+    assert contact.shape == (REPLAY, 4) and r["sensor_rows"] == REPLAY
+    assert 0.02 < float(contact.mean()) < 0.3 and np.ptp(contact, axis=0).min() > 0.05  # feet load and unload
+    np.testing.assert_array_equal(r["traces"]["sensors"], contact)
+    mjx_theta = out.theta  # (REPLAY, N): the output after CPG step k, as the firmware reports row k + 1
+    host, avr = r["traces"]["host"][0][1:], r["traces"]["avr"][0][1:]
+    err_host, err_avr = np.abs(host - mjx_theta).max(), np.abs(avr - mjx_theta).max()
+    print(f"firmware vs MJX CPG over {REPLAY} steps: host {err_host:.2e} rad, avr {err_avr:.2e} rad")
+    assert err_host < REPLAY_TOL and err_avr < REPLAY_TOL, (err_host, err_avr)
+
+    cfg = replay["cfg"]
+    fb = cfg.params.feedback
+    w = np.stack([feedback_c._weights(s, feedback_c.channels([cfg])) for s in fb.specs])
+    f32 = jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), (cfg.params, cfg.init))
+    _, theta32 = feedback_c._scan()(*f32, jnp.float32(cfg.T), jnp.asarray(contact @ w.T, jnp.float32))
+    assert np.abs(np.asarray(theta32) - mjx_theta).max() < 1e-6
+    runs = [{"kind": "gait", "gaits": [0], "steps": REPLAY}]
+    flipped = cfg.replace(params=cfg.params._replace(feedback=feedback.with_gain(fb, -np.asarray(fb.gain))))
+    open_loop = cfg.replace(params=cfg.params._replace(feedback=feedback.with_gain(fb, 0 * np.asarray(fb.gain))))
+    for wrong, trace, factor in ((open_loop, contact, 100), (flipped, contact, 10), (cfg, np.roll(contact, 1, axis=0), 10)):
+        theta = feedback_c.reference([wrong], runs, trace)[0][1:]
+        assert np.abs(theta - mjx_theta).max() > factor * REPLAY_TOL

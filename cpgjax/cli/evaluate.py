@@ -56,6 +56,9 @@ def add_parser(sub):
     add_drive(p, "the physics run, after the warm-up, which runs at the drive of t = 0; --json then adds metrics per segment between breakpoints")
     p.add_argument("--save", metavar="RUN.npz", help="save the first start's run (joints, phases, contacts, torso path) for `cpgjax plot`")
     p.add_argument("--video", metavar="FILE", help="render the first start to .mp4 or .gif")
+    p.add_argument("--record-sensors", metavar="TRACE.csv",
+                   help="params with feedback terms: write the first start's sensor readings, one row per CPG step "
+                        "(the export's channels, N and rad), for `cpgjax firmware-check --sensor-trace`")
     return p
 
 
@@ -78,18 +81,20 @@ def run(args) -> int:
 
     check_output_path(args.save, (".npz",), "--save")
     check_output_path(args.video, render.SUFFIXES, "--video")
+    check_output_path(args.record_sensors, (".csv",), "--record-sensors")
     drive = parse_drive(args)
     robot, config = load_robot_source(args)
     if args.save:
         from cpgjax import runs
 
         runs.require_phase(config.model)  # before the compile, not after
-    want = bool(args.save or args.video)
+    record = args.record_sensors is not None
+    want = bool(args.save or args.video or record)
     result = sim.evaluate(
         robot, config, args.seconds, seed=args.seed, objective=args.objective, n_starts=args.starts,
         warmup=args.warmup, pushes=[_push(t) for t in args.push],
         perturbations=[network.Perturbation(*_perturb(t)) for t in args.perturb], return_outputs=want,
-        drive=drive, world=args.world,
+        drive=drive, world=args.world, record_sensors=record,
     )
     if result["diverged"]:
         return _diverged(robot, config, args, result)
@@ -102,6 +107,11 @@ def run(args) -> int:
             runs.save(sim.to_run(plant, config, outputs, drive=drive), args.save)
         if args.video:
             render.write_rollout_video(plant, outputs.qpos[0], args.video)
+        if record:
+            from cpgjax import feedback
+            from cpgjax.export import feedback_c
+
+            feedback_c.write_trace(args.record_sensors, feedback.channels(config.params.feedback.specs), outputs.sensors[0])
     result = {"robot": robot.name, "source": config.name or args.params, **result}
     args.stdout.write(json.dumps(result) + "\n")
     return 0

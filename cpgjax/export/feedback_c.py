@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cpgjax import feedback
 from cpgjax.errors import ExportError, short_repr
 from cpgjax.export import _c
 
@@ -91,14 +92,8 @@ def has_feedback(configs) -> bool:
 
 def channels(configs) -> list[tuple[str, str]]:
     """(sensor, source name) of every channel the gaits read, in order of first use."""
-    out: list[tuple[str, str]] = []
-    for cfg in configs:
-        fb = getattr(cfg.params, "feedback", None)
-        for spec in fb.specs if fb is not None else ():
-            for name, _ in spec.sources():
-                if (spec.sensor, name) not in out:
-                    out.append((spec.sensor, name))
-    return out
+    specs = [s for cfg in configs if getattr(cfg.params, "feedback", None) is not None for s in cfg.params.feedback.specs]
+    return feedback.channels(specs)
 
 
 def _weights(spec, chans) -> np.ndarray:
@@ -481,6 +476,19 @@ def manifest_wiring(manifest: dict) -> list[Wiring]:
         return [Wiring(**w) for w in manifest.get("sensors", [])]
     except TypeError:
         raise ExportError("the export's manifest has a malformed 'sensors' list") from None
+
+
+def write_trace(path: str | Path, chans, readings) -> None:
+    """A sensor trace as :func:`load_trace` reads it: a header naming the channels
+    (``contact/foot_lf,...``), then one row per CPG step in cpgjax's units (:data:`UNITS`),
+    9 significant digits so that float32 readings read back exactly."""
+    from cpgjax._io import atomic_write_text
+
+    r = np.asarray(readings, np.float32)
+    if r.ndim != 2 or r.shape[1] != len(chans):
+        raise ExportError(f"a sensor trace must be (rows, {len(chans)}) readings, got shape {r.shape}")
+    head = ",".join(f"{s}/{n}" for s, n in chans)
+    atomic_write_text(Path(path), head + "\n" + "".join(",".join(f"{v:.9g}" for v in row) + "\n" for row in r))
 
 
 def load_trace(path: str | Path) -> tuple[np.ndarray, list[str] | None]:

@@ -200,10 +200,12 @@ def make_objective(
 # --------------------------------------------------------------------------- evaluate
 
 
-@functools.partial(jax.jit, static_argnames=("plant", "n_steps", "n_warm", "objective", "world"))
-def _evaluate_jit(plant, params, init, shifts, events, n_steps, n_warm, objective, world):
+@functools.partial(jax.jit, static_argnames=("plant", "n_steps", "n_warm", "objective", "world", "record_sensors"))
+def _evaluate_jit(plant, params, init, shifts, events, n_steps, n_warm, objective, world, record_sensors=False):
+    # record_sensors only when asked: the default program stays the one it was.
+    kw = {"record_sensors": True} if record_sensors else {}
     outs = run_starts(plant, params, init, shifts, n_steps, n_warm, events, remat=False,
-                      medium=world_medium(plant, world))
+                      medium=world_medium(plant, world), **kw)
     m = batch_metrics(plant, outs)
     mean = {k: jnp.mean(v.astype(shifts.dtype)) for k, v in m.items()}
     mean["objective"] = objectives.OBJECTIVES[objective](mean)
@@ -223,6 +225,7 @@ def evaluate(
     return_outputs: bool = False,
     drive: drive_mod.Command | None = None,
     world: str | None = None,
+    record_sensors: bool = False,
 ) -> dict:
     """Run the evaluation protocol for a params file and return its metrics.
 
@@ -242,6 +245,8 @@ def evaluate(
       ``segments``: the same metrics for each stretch between consecutive breakpoints
       (``t0``, ``t1`` s from the end of the warm-up, drives ``d0``, ``d1`` at them).
       ``world``: as :func:`make_objective` (the result names it).
+      ``record_sensors`` (params with feedback terms): the outputs' ``sensors`` hold
+      every start's feedback channel readings per step (:func:`rollout`).
     """
     _check_objective(objective)
     robot.check_config(config)
@@ -260,8 +265,10 @@ def evaluate(
     init = type(config.init)(*(jnp.asarray(a, dtype) for a in config.init))
     events = _as_events(events, dtype)
     world_medium(plant, world)  # an unknown world is an InputError before anything compiles
+    if record_sensors and getattr(config.params, "feedback", None) is None:
+        raise InputError("recording sensors needs a params file with feedback terms: open loop reads no sensors")
     mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm,
-                                    objective, world)
+                                    objective, world, **({"record_sensors": True} if record_sensors else {}))
     result = {k: float(v) for k, v in mean.items()}
     result["fell_fraction"] = result.pop("fell")
     result["fell"] = bool(np.any(np.asarray(per["fell"])))
@@ -291,7 +298,7 @@ def window(outs: SimOut, k0: int, k1: int | None = None) -> SimOut:
     """Batched outputs (leading axis: starts) of CPG steps k0..k1 only: pos, heading
     and up_z keep their sample before step k0 (index 0 is the start)."""
     end = None if k1 is None else k1 + 1
-    return SimOut(*(a[:, k0:end] if f in ("pos", "heading", "up_z") else a[:, k0:k1]
+    return SimOut(*(None if a is None else a[:, k0:end] if f in ("pos", "heading", "up_z") else a[:, k0:k1]
                     for f, a in zip(SimOut._fields, outs)))
 
 

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from cpgjax import network, sensors
+from cpgjax import feedback, network, sensors
 from cpgjax.errors import InputError
 from cpgjax.params import CPGParams, CPGState
 from cpgjax.sim.plant import Plant, _mjx
@@ -47,6 +47,10 @@ class SimOut(NamedTuple):
       phase: (n, N) CPG phases, rad.
       contact: (n, F) foot touching the floor (``plant.foot_geoms`` order).
       qpos: (n, nq) generalised positions, for rendering and parity checks.
+      sensors: (n, C) with ``rollout(record_sensors=True)``: the readings of each
+        feedback channel (:func:`cpgjax.feedback.channels`: contact N, joint and imu
+        rad, light 1) step k's CPG update was fed; None otherwise (no leaf, so the
+        programs without it are unchanged).
     """
 
     pos: jax.Array
@@ -58,6 +62,7 @@ class SimOut(NamedTuple):
     phase: jax.Array
     contact: jax.Array
     qpos: jax.Array
+    sensors: jax.Array | None = None
 
 
 def controls(plant: Plant, theta, phi=None):
@@ -122,6 +127,7 @@ def rollout(
     truncate: bool = False,
     unroll: int = 1,
     medium=None,
+    record_sensors: bool = False,
 ):
     """Run CPG and physics together for ``n_steps`` CPG steps.
 
@@ -150,6 +156,9 @@ def rollout(
       medium: optional :class:`cpgjax.media.Medium` (water): its forces are added to
         ``xfrc_applied`` before every physics substep. None (default) leaves the
         program as it was without media.
+      record_sensors: also return each feedback channel's reading every step
+        (``SimOut.sensors``, the rows ``firmware_check(sensor_trace=)`` replays);
+        needs ``params.feedback``. Off (default), the program is the one without it.
 
     Returns:
       (final CPG state, final mjx.Data, :class:`SimOut`).
@@ -178,6 +187,11 @@ def rollout(
 
     fb = getattr(params, "feedback", None)
     read = None if fb is None else sensors.reader(plant, fb.specs)
+    record = None
+    if record_sensors:
+        if fb is None:
+            raise InputError("record_sensors needs feedback terms (params.feedback): open loop reads no sensors")
+        record = sensors.channel_reader(plant, tuple(feedback.channels(fb.specs)))
 
     def body(carry, xs):
         state, d = carry
@@ -189,6 +203,7 @@ def rollout(
         # Closed loop: the sensors read the data the last substep left (one CPG step
         # of latency, as a board reading its sensors before the update has).
         readings = None if read is None else read(model, d)
+        channels = () if record is None else (record(model, d),)
         state = network.step(params, state, T, drive=level, readings=readings)
         theta, phase = network.output(state), network.phase(state)
         ctrl = controls(plant, theta, phase)
@@ -198,7 +213,7 @@ def rollout(
         feet = plant.foot_geoms
         # geom_xpos is from the last substep's kinematics, one substep behind qpos.
         touch = d.geom_xpos[feet, 2] - model.geom_size[feet, 0] < 0.0
-        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, phase, touch, d.qpos)
+        return (state, d), (pos, heading, up_z, jnp.mean(p), theta, ctrl, phase, touch, d.qpos, *channels)
 
     if remat:
         body = jax.checkpoint(body)
@@ -220,7 +235,7 @@ def rollout(
         (state, d), ys = jax.lax.scan(outer, (cpg, data), xs_c, length=n_chunks)
         ys = jax.tree.map(lambda a: a.reshape((n_steps,) + a.shape[2:]), ys)
     pos0, heading0, up0 = _pose(plant, data.qpos)
-    pos, heading, up_z, power, theta, ctrl, phase, contact, qpos = ys
+    pos, heading, up_z, power, theta, ctrl, phase, contact, qpos, *recorded = ys
     out = SimOut(
         pos=jnp.concatenate([pos0[None], pos]),
         heading=jnp.concatenate([heading0[None], heading]),
@@ -231,6 +246,7 @@ def rollout(
         phase=phase,
         contact=contact,
         qpos=qpos,
+        sensors=recorded[0] if recorded else None,
     )
     return state, d, out
 
