@@ -6,6 +6,8 @@ pushes (a small size of benchmarks/feedback_push.py)."""
 
 from __future__ import annotations
 
+import json
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -95,40 +97,41 @@ def test_tuned_contact_feedback_against_open_loop_under_pushes(runs):
 
 REPLAY = 200  # CPG steps (2 s) of the closed-loop rollout whose sensors the firmware replays
 # rad: the float32 CPG inside MJX against the C float update fed the same float32 readings
-# differ by rounding only (measured 3.5e-6 over the 200 steps, phases below 20 rad); a step
+# differ by rounding only (measured 7.0e-6 over the 200 steps, phases below 20 rad); a step
 # of latency in the replay moves the outputs by 9e-4, a wrong sign of the gains by 0.2.
 REPLAY_TOL = 5e-5
 
 
 @pytest.fixture(scope="module")
 def replay(job, tmp_path_factory):
-    """The job's Tegotae gait, warmed up (CPG alone, 10 s) so it walks from its first
-    step, run closed loop in MJX from that state recording its sensor channels, and
-    that gait (its init the warmed state) exported and fed the recorded trace."""
+    """The job's Tegotae gait closed loop in MJX, one start of 2 s begun as the
+    evaluation protocol begins one (10 s warm-up, phases shifted), recording its sensor
+    channels; that gait exported with the state the start began from as its init, and
+    fed the recorded trace (host gcc and simavr). One rollout of one start: a smaller
+    program than evaluate's (`cpgjax evaluate --record-sensors` runs that one)."""
     from cpgjax.export import export
     from cpgjax.export.check import firmware_check
 
     start = jobs.start_config(job)
     plant = sim.load_plant(robots.get_robot(job.robot), float(start.T))
-    p = jax.tree.map(jnp.asarray, start.params)  # float32, as a rollout runs
-    init = jax.tree.map(jnp.asarray, start.init)
-    warm = sim.warm_up(p._replace(feedback=None), init, plant.T, 1000)
-    # Phases wrapped to [0, 2 pi), as the firmware keeps them: after 10 s they are near
-    # 60 rad, where float32's rounding alone moves the rollout's CPG 1.4e-4 rad from
-    # float64 in 2 s while the C (wrapping) stays within 2e-6 of it.
-    warm = warm._replace(phi=jnp.mod(warm.phi, 2 * jnp.pi))
-    cfg = start.replace(init=type(start.init)(*(np.asarray(a, np.float64) for a in warm)))
+    p = sim._as_params(start.params, jnp.float32)
+    init = jax.tree.map(lambda a: jnp.asarray(a, jnp.float32), start.init)
+    # The shift also keeps the phases below 2 pi + 5 rad, where float32 rounds them
+    # finely: at the warm-up's 60 rad the float32 CPG drifts 1.4e-4 rad from float64 in
+    # 2 s, while the C, which wraps its phases, stays within 2e-6 of it.
+    state = network.shift(sim.warm_up(p, init, plant.T, round(sim.DEFAULT_WARMUP / plant.T)), sim.phase_shifts(0, 1)[0])
 
     @jax.jit
     def run(params, state):
         data = sim.initial_data(plant, network.output(state), phi0=network.phase(state))
         return sim.rollout(plant, params, state, data, REPLAY, remat=False, record_sensors=True)[2]
 
-    out = jax.device_get(run(p, warm))
+    out = jax.device_get(run(p, state))
+    cfg = start.replace(init=type(start.init)(*(np.asarray(a, np.float64) for a in state)))
     folder = tmp_path_factory.mktemp("replay") / "teg"
     export([cfg], folder, names=["teg"])
     check = firmware_check(folder, steps=REPLAY, sketch=False, traces=True, sensor_trace=out.sensors)
-    return {"out": out, "check": check, "cfg": cfg}
+    return {"out": out, "check": check, "cfg": cfg, "start": start, "folder": folder}
 
 
 def test_firmware_fed_a_recorded_trace_follows_the_mjx_rollout(replay):
@@ -165,3 +168,30 @@ def test_firmware_fed_a_recorded_trace_follows_the_mjx_rollout(replay):
     for wrong, trace, factor in ((open_loop, contact, 100), (flipped, contact, 10), (cfg, np.roll(contact, 1, axis=0), 10)):
         theta = feedback_c.reference([wrong], runs, trace)[0][1:]
         assert np.abs(theta - mjx_theta).max() > factor * REPLAY_TOL
+
+
+def test_a_recorded_trace_file_replays_exactly_and_open_loop_records_nothing(replay, tmp_path, capsys):
+    """The CSV `cpgjax evaluate --record-sensors` writes (feedback_c.write_trace) reads
+    back exactly (float32 to 9 digits) under the header firmware-check wants, and
+    firmware-check replays it; open loop, --record-sensors is refused in one line before
+    anything compiles, and writes nothing. (No evaluate compile here: the test budget.)"""
+    from cpgjax import feedback, params
+    from cpgjax.cli import main
+    from cpgjax.export import feedback_c
+
+    cfg = replay["cfg"]
+    feedback_c.write_trace(tmp_path / "trace.csv", feedback.channels(cfg.params.feedback.specs), replay["out"].sensors)
+    trace, names = feedback_c.load_trace(tmp_path / "trace.csv")
+    assert names == replay["check"]["sensor_channels"]
+    np.testing.assert_array_equal(trace.astype(np.float32), replay["out"].sensors)
+    capsys.readouterr()
+    assert main(["firmware-check", str(replay["folder"]), "--steps", "20", "--host-only",
+                 "--sensor-trace", str(tmp_path / "trace.csv")]) == 0
+    assert json.loads(capsys.readouterr().out)["host_max_err_rad"] < 1e-5
+    open_loop = replay["start"].replace(params=replay["start"].params._replace(feedback=None))
+    params.save(open_loop, tmp_path / "open.json")
+    assert main(["evaluate", "--params", str(tmp_path / "open.json"), "--seconds", "1",
+                 "--record-sensors", str(tmp_path / "open.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "cpgjax evaluate: error: recording sensors needs a params file with feedback terms: open loop reads no sensors"
+    assert not (tmp_path / "open.csv").exists()
