@@ -202,10 +202,8 @@ def make_objective(
 
 @functools.partial(jax.jit, static_argnames=("plant", "n_steps", "n_warm", "objective", "world", "record_sensors"))
 def _evaluate_jit(plant, params, init, shifts, events, n_steps, n_warm, objective, world, record_sensors=False):
-    # record_sensors only when asked: the default program stays the one it was.
-    kw = {"record_sensors": True} if record_sensors else {}
     outs = run_starts(plant, params, init, shifts, n_steps, n_warm, events, remat=False,
-                      medium=world_medium(plant, world), **kw)
+                      medium=world_medium(plant, world), record_sensors=record_sensors)
     m = batch_metrics(plant, outs)
     mean = {k: jnp.mean(v.astype(shifts.dtype)) for k, v in m.items()}
     mean["objective"] = objectives.OBJECTIVES[objective](mean)
@@ -268,7 +266,7 @@ def evaluate(
     if record_sensors and getattr(config.params, "feedback", None) is None:
         raise InputError("recording sensors needs a params file with feedback terms: open loop reads no sensors")
     mean, per, outs = _evaluate_jit(plant, params, init, phase_shifts(seed, n_starts, dtype), events, n_steps, n_warm,
-                                    objective, world, **({"record_sensors": True} if record_sensors else {}))
+                                    objective, world, bool(record_sensors))
     result = {k: float(v) for k, v in mean.items()}
     result["fell_fraction"] = result.pop("fell")
     result["fell"] = bool(np.any(np.asarray(per["fell"])))
