@@ -18,6 +18,7 @@ import pytest
 # CPGJAX_CACHE_DIR=off runs the suite with it off, as for the library.
 os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache"))
 
+import _schedule  # noqa: E402
 import jax  # noqa: E402
 
 from cpgjax import cache  # noqa: E402
@@ -34,9 +35,23 @@ def x64():
         yield
 
 
-def pytest_collection_modifyitems(config, items):
-    """Files with slow tests (MJX gradient compiles, minutes each) first, each file's
-    tests in their own order: with two workers taking whole files (scripts/test), the
-    longest files start at once instead of one of them being last, alone."""
-    slow = {item.path for item in items if item.get_closest_marker("slow")}
-    items.sort(key=lambda item: item.path not in slow)  # stable: file and test order kept
+def pytest_xdist_make_scheduler(config, log):
+    """With two workers taking whole files (scripts/test), hand out files by measured
+    weight (tests/_schedule.py) rather than by test count."""
+    if config.getvalue("dist") != "loadfile" or (weights := _schedule.load()) is None:
+        return None
+    return _schedule.WeightedFiles(config, log, weights=weights)
+
+
+def pytest_runtest_logreport(report):
+    """With CPGJAX_TEST_TIMES=FILE, append each test phase's duration to FILE as it ends
+    (one JSON line: a run cut short still leaves its times), to weigh the files
+    (tests/_schedule.py)."""
+    path = os.environ.get("CPGJAX_TEST_TIMES")
+    if path and not os.environ.get("PYTEST_XDIST_WORKER"):  # xdist's workers report to the controller
+        import json
+
+        line = {"nodeid": report.nodeid, "when": report.when, "s": round(report.duration, 3), "outcome": report.outcome,
+                "worker": getattr(report, "node", None) and report.node.gateway.id}
+        with open(path, "a") as f:
+            f.write(json.dumps(line) + "\n")
