@@ -45,27 +45,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from _results import RESULTS, record  # noqa: E402
-from optim_compare import run_one, target_of  # noqa: E402
+from _results import RESULTS, record
+from optim_compare import check_variants, run_folder, run_one, target_of, to_target, variant_fields
 
 METHODS = ("gradient", "cmaes", "hybrid", "sep_cmaes")
 FRACTIONS = (0.90, 0.95, 0.99)
 # What makes two levels the same problem.
 _SAME = ("robot", "objective", "horizon", "options", "start")
-
-
-def to_target(history: list[dict], target: float) -> dict:
-    """Forward steps and wall seconds (compile excluded and included) until the
-    best-so-far first reaches ``target``; None where it never does."""
-    rest = [line["seconds"] for line in history[1:]]
-    first = statistics.median(rest) if rest else history[0]["seconds"]
-    excl = incl = 0.0
-    for k, line in enumerate(history):
-        excl += first if k == 0 else line["seconds"]
-        incl += line["seconds"]
-        if line["best"] >= target:
-            return {"steps": line["sim_steps"], "wall_s_excl_compile": excl, "wall_s_incl_compile": incl, "iteration": line["iteration"]}
-    return {"steps": None, "wall_s_excl_compile": None, "wall_s_incl_compile": None, "iteration": None}
 
 
 RUN = "dim_sweep_run"  # one record per run; targets are derived from all runs of a level
@@ -81,7 +67,8 @@ def run_record(label, base, method, seed, o, history, total, backend, holdout_be
         "robot": base.robot,
         "objective": base.objective,
         "dim": len(o.summary["variables"]),
-        "method": method,
+        "method": method,  # the variant as named on the command line: its own row
+        **variant_fields(base, method),
         "seed": seed,
         "population": o.summary["population"],
         "iterations": o.iterations,
@@ -120,7 +107,7 @@ def print_table(records: list[dict]) -> None:
         cells = "  ".join(f"{k}: {v['steps']} steps / {v['wall_s_excl_compile']:.2f} s" if v["steps"] is not None else f"{k}: never"
                           for k, v in r["to_target"].items())
         held = None if r["holdout_best"] is None else round(r["holdout_best"], 5)
-        print(f"{r['dim']:>4} {r['method']:<10} s{r['seed']}  best {r['best']:.5g}  held-out {held}  {cells}")
+        print(f"{r['dim']:>4} {r['method']:<24} s{r['seed']}  best {r['best']:.5g}  held-out {held}  {cells}")
 
 
 def check_levels(levels) -> None:
@@ -149,6 +136,12 @@ def holdout_fn(base, n_starts: int):
     return ev
 
 
+def _method_order(spec: str):
+    """Methods in METHODS' order, each one's variants after it by name."""
+    base = spec.split(":")[0]
+    return (METHODS.index(base) if base in METHODS else len(METHODS), spec != base, spec)
+
+
 def plot(path: Path, records: list[dict], title: str) -> None:
     """Steps and wall time (compile excluded) to each target against dimension, the mean
     over the seeds that reached it; a method that missed a target on every seed has no point."""
@@ -157,7 +150,7 @@ def plot(path: Path, records: list[dict], title: str) -> None:
     fig, axes = subplots(1, 2, figsize=(11, 4.2))
     fig.subplots_adjust(wspace=0.3)
     styles = {0.90: "-", 0.95: "--", 0.99: ":"}
-    methods = sorted({r["method"] for r in records}, key=lambda m: METHODS.index(m) if m in METHODS else 99)
+    methods = sorted({r["method"] for r in records}, key=_method_order)
     for c, m in enumerate(methods):
         mine = [r for r in records if r["method"] == m]
         dims = sorted({r["dim"] for r in mine})
@@ -186,7 +179,9 @@ def plot(path: Path, records: list[dict], title: str) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("jobs", nargs="*", help="one job file per level (same robot and objective)")
-    ap.add_argument("--methods", nargs="+", default=list(METHODS))
+    ap.add_argument("--methods", nargs="+", default=list(METHODS), metavar="METHOD[:KEY=VALUE...]",
+                    help="methods, or variants with their own settings, each its own row: gradient:lr=0.05, "
+                         "hybrid:lr=0.01:switch=0.3, cmaes:sigma=0.5 (keys: the method's job table, lr, switch, pop)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--population", type=int, help="override every level's population (e.g. 256 on a GPU)")
     ap.add_argument("--sim-steps", type=int, help="override every level's budget (forward simulator steps per run)")
@@ -217,17 +212,24 @@ def main(argv=None) -> int:
     import jax
 
     from cpgjax import cache, jobs
+    from cpgjax.errors import InputError
 
+    try:  # every level and variant checked before the first compile
+        levels = [jobs.override(jobs.load(p), population=a.population, sim_steps=a.sim_steps, early_stop=False) for p in a.jobs]
+        check_levels(levels)
+        for base in levels:
+            check_variants(base, a.methods)
+    except InputError as err:
+        print(f"dim_sweep: {err}", file=sys.stderr)
+        return 2
     cache.enable()
-    levels = [jobs.override(jobs.load(p), population=a.population, sim_steps=a.sim_steps, early_stop=False) for p in a.jobs]
-    check_levels(levels)
     holdout = holdout_fn(levels[0], a.holdout_starts)
     runs = []
     for base in levels:
         start_holdout = holdout(jobs.start_config(base)) if holdout else None  # hidden oscillators differ per level
         for seed in a.seeds:
             for method in a.methods:
-                out = Path(a.out) / f"{base.name}-{method}-s{seed}"
+                out = Path(a.out) / run_folder(base, method, seed)
                 o, history, total = run_one(base, method, seed, out, plots=False)
                 run = run_record(a.label, base, method, seed, o, history, total, jax.default_backend(),
                                  holdout(out / "best.json") if holdout else None, start_holdout)

@@ -140,6 +140,8 @@ _EARLY_STOP = {"patience": int, "tolerance": float}
 # stalls on the clipped faces of the box and does well through the sigmoid.
 CONSTRAIN_DEFAULT = {"gradient": "project", "cmaes": "reparam", "random": "reparam", "sep_cmaes": "reparam"}
 _RANDOM: dict[str, type] = {"population": int}
+# Each method's table and the keys it takes (benchmarks vary them: benchmarks/optim_compare.py).
+METHOD_TABLES = {"gradient": _GRADIENT, "cmaes": _CMAES, "random": _RANDOM, "hybrid": _HYBRID, "sep_cmaes": _CMAES}
 _VARY = {"param": str, "entries": list, "tied": bool, "bounds": list}
 # Jobs over several drive levels (params with drive maps): each [[levels]] is a term
 # weight x objective at a constant drive; [transition] ramps the drive from one level to

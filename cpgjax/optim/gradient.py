@@ -88,6 +88,13 @@ def _where_member(bad, a, b):
 
 
 def make(cfg: GradientConfig, space: Space) -> Method:
+    """The method; its learning rate is ``hyper`` (an argument of the compiled step, so
+    runs that differ only in it share one program: a learning-rate sweep compiles once)."""
+    return _make(cfg, space)._replace(hyper={"learning_rate": cfg.learning_rate},
+                                      bind=lambda h: _make(cfg._replace(learning_rate=h["learning_rate"]), space))
+
+
+def _make(cfg: GradientConfig, space: Space) -> Method:
     opt = make_optimizer(cfg)
 
     def init(key, z0) -> GradientState:

@@ -225,15 +225,18 @@ def repair_state(method: Method, space: Space, population: int, mstate, best_z, 
 
 def make_step(method: Method, evaluator: Evaluator | Callable[[tuple], Evaluator], seed: int,
               shardings: SearchState | None = None, args: tuple | None = None,
-              space: Space | None = None, population: int | None = None) -> Callable:
+              space: Space | None = None, population: int | None = None, mesh: Mesh | None = None) -> Callable:
     """``step(state, i)``: one jitted iteration. With ``args``, ``evaluator`` is a
     function of them (``args -> Evaluator``) and they enter the compiled program as
-    arguments, not constants: the simulator's start phases, which the seed sets.
+    arguments, not constants: the simulator's start phases, which the seed sets; so do
+    the method's ``hyper`` settings (placed replicated over ``mesh``).
     With ``space`` and ``population``, non-finite state is restarted (:func:`repair_state`)."""
     _, _, k_iter = _keys(seed)
+    outer = method
 
     @functools.partial(jax.jit, out_shardings=None if shardings is None else (shardings, None))
-    def _step(state: SearchState, i, a, key):
+    def _step(state: SearchState, i, a, key, h=None):
+        method = outer if h is None else outer.bind(h)  # None: the settings as constants (as lowered by tests)
         ev_fn = evaluator if args is None else evaluator(a)
         k_step = jax.random.fold_in(key, i)
         mstate, n_before = state.method, 0
@@ -255,11 +258,16 @@ def make_step(method: Method, evaluator: Evaluator | Callable[[tuple], Evaluator
 
     a = () if args is None else tuple(args)
 
-    # The key is an argument too: as a constant it would make each seed a new program.
-    def step(state: SearchState, i):
-        return _step(state, i, a, k_iter)
+    # The key is an argument too: as a constant it would make each seed a new program;
+    # so are the method's settings in ``hyper`` (a learning rate).
+    h = None if method.hyper is None else jax.tree.map(lambda x: np.asarray(x, np.float32), method.hyper)
+    if h is not None and mesh is not None:  # replicated on every device, like the objective's args
+        h = place(h, jax.tree.map(lambda _: NamedSharding(mesh, PartitionSpec()), h))
 
-    step.jitted, step.args, step.key = _step, a, k_iter  # for inspection (tests lower the program)
+    def step(state: SearchState, i):
+        return _step(state, i, a, k_iter, h)
+
+    step.jitted, step.args, step.key, step.hyper = _step, a, k_iter, h  # for inspection (tests lower the program)
     return step
 
 
@@ -268,7 +276,7 @@ def build_step(method: Method, space: Space, objective: Objective, seed: int, me
     """The search's jitted iteration for an objective: its ``args`` (if any) are passed
     as arguments of the compiled program, so seeds that differ only there share it.
     With ``population``, the step restarts non-finite state (:func:`repair_state`)."""
-    repair = {} if population is None else {"space": space, "population": population}
+    repair = {"mesh": mesh} if population is None else {"space": space, "population": population, "mesh": mesh}
     if objective.fn_args is None:
         return make_step(method, make_evaluator(space, objective, mesh), seed, shardings, **repair)
     args = tuple(objective.args)

@@ -59,6 +59,14 @@ def _logit(u):
 
 
 def make(cfg: HybridConfig, space: Space, population: int) -> Method:
+    """The method; the gradient phase's learning rate is ``hyper`` (as the gradient
+    method's: runs that differ only in it share one compiled program)."""
+    method = _make(cfg, space, population)
+    rebind = lambda h: _make(cfg._replace(gradient=cfg.gradient._replace(learning_rate=h["learning_rate"])), space, population)
+    return method._replace(hyper={"learning_rate": cfg.gradient.learning_rate}, bind=rebind)
+
+
+def _make(cfg: HybridConfig, space: Space, population: int) -> Method:
     if space.mode != "project":
         raise JobError("the hybrid searches the unit box: its bounds must be kept by 'project'")
     if cfg.switch < 1:

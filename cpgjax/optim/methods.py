@@ -50,3 +50,9 @@ class Method(NamedTuple):
     # True: every state leaf with a leading population axis is sharded over devices;
     # False: the state is one distribution (CMA-ES) and lives replicated.
     member_state: bool = True
+    # Settings that enter the compiled step as arguments, not constants (a dict of
+    # numbers, e.g. the gradient's learning rate), and ``bind(hyper) -> Method``, the same
+    # method with them traced: runs that differ only there share one compiled program
+    # (a learning-rate sweep compiles once). None: the method has none.
+    hyper: Any = None
+    bind: Callable[[Any], Method] | None = None
