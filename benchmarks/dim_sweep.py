@@ -131,7 +131,8 @@ def holdout_fn(base, n_starts: int):
 
     def ev(cfg):
         cfg = params.load(cfg) if isinstance(cfg, (str, Path)) else cfg
-        return sim.evaluate(robot, cfg, base.horizon, seed=1000, objective=base.objective, n_starts=n_starts, warmup=warmup)["objective"]
+        return sim.evaluate(robot, cfg, base.horizon, seed=1000, objective=base.objective, n_starts=n_starts, warmup=warmup,
+                            world=base.options.get("world"))["objective"]  # the job's world (the salamander's water)
 
     return ev
 

@@ -197,7 +197,8 @@ def main(argv=None) -> int:
         robot = robots.get_robot(base.robot)
         start = jobs.start_config(base)
         warmup = base.options.get("warmup", sim.DEFAULT_WARMUP)
-        ev = lambda cfg: sim.evaluate(robot, cfg, base.horizon, seed=1000, objective=base.objective, n_starts=a.holdout_starts, warmup=warmup)["objective"]
+        ev = lambda cfg: sim.evaluate(robot, cfg, base.horizon, seed=1000, objective=base.objective, n_starts=a.holdout_starts,
+                                      warmup=warmup, world=base.options.get("world"))["objective"]
         holdout["start"] = ev(start)
         for r in runs:
             holdout[f"{r['method']}-s{r['seed']}"] = ev(params.load(Path(r["out"]) / "best.json"))
