@@ -121,8 +121,9 @@ def check_levels(levels) -> None:
 
 
 def holdout_fn(base, n_starts: int):
-    """Held-out score of a params file (MJX robots; None for the CPG-only ones)."""
-    if base.robot == "cpg":
+    """Held-out score of a params file (MJX robots; None for the CPG-only ones, and with
+    ``n_starts`` 0: no held-out evaluation, one compile fewer)."""
+    if base.robot == "cpg" or n_starts == 0:
         return None
     from cpgjax import params, robots, sim
 
@@ -186,7 +187,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--population", type=int, help="override every level's population (e.g. 256 on a GPU)")
     ap.add_argument("--sim-steps", type=int, help="override every level's budget (forward simulator steps per run)")
-    ap.add_argument("--holdout-starts", type=int, default=16)
+    ap.add_argument("--holdout-starts", type=int, default=16, help="starts of the held-out evaluation (0: none)")
     ap.add_argument("--label", default="", help="what this run is, in every record (e.g. 'CPU smoke', 'H100')")
     ap.add_argument("--out", default="runs/dim_sweep")
     ap.add_argument("--figure", help="figure file (default OUT/dim_sweep.png)")
