@@ -28,7 +28,8 @@ and wall time to target against dimension.
 
 Usage:
   python benchmarks/dim_sweep.py optimize/hexapod-forward-physical.toml optimize/hexapod-full-physical.toml
-      [--methods gradient cmaes hybrid sep_cmaes] [--seeds 0 1 2] [--population 256 --sim-steps 4000000]
+      [--methods gradient cmaes hybrid sep_cmaes gradient:lr=0.05 cmaes:steps=100000000] [--seeds 0 1 2]
+      [--population 256 --sim-steps 4000000] [--holdout-starts 16]
       [--label H100] [--out runs/dim_sweep] [--figure FILE] [--no-record] [--results FILE]
   python benchmarks/dim_sweep.py --plot-only H100 [RECORDS.json ...] --figure FILE
       # the figure from recorded runs with that label (e.g. levels run one command each)

@@ -17,6 +17,7 @@ For each method and seed, the job runs with its budget of forward simulator step
 Usage:
   python benchmarks/optim_compare.py optimize/hexapod-forward.toml [--seeds 0 1 2] [--out runs/bench]
       [--population 256 --sim-steps 30000000]     # e.g. on a GPU, where 8 members idle it
+      [--methods gradient gradient:lr=0.05 cmaes:sigma=0.5 hybrid:lr=0.01:switch=0.3]   # variants: own rows
 Appends one record per run and a summary record to benchmarks/results.json.
 """
 
