@@ -10,6 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from cpgjax import gaits, jobs
 from cpgjax.errors import JobError
@@ -17,12 +18,10 @@ from cpgjax.optim import gradient, harness, hybrid
 from cpgjax.optim import space as sp
 from cpgjax.optim.objective import cpg_objective
 
-from conftest import ROOT
-
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-import dim_sweep  # noqa: E402
-import optim_compare  # noqa: E402
+import dim_sweep
+import optim_compare
 
 JOB = ROOT / "optimize" / "hexapod-hidden-131.toml"
 START = gaits.hexapod_gait("forward")
