@@ -1,4 +1,4 @@
-"""Braitenberg phototaxis of the boxfish (cpgjax/fish3.py, docs/fish.md): the light ten
+"""Braitenberg phototaxis of the boxfish (cpgjax/robots/fish3.py, docs/fish.md): the light ten
 body lengths to the fish's left (90 degrees off its heading), each light sensor
 releasing the opposite pectoral fin's brake; and the same with the sensors swapped.
 
@@ -24,7 +24,8 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from cpgjax import cache, fish3, network, sim
+from cpgjax import cache, media, network, sim
+from cpgjax.robots import fish3
 
 FIGURE = Path(__file__).resolve().parents[1] / "docs" / "img" / "fish-phototaxis.png"
 WIRINGS = fish3.PHOTOTAXIS  # normal, swapped
@@ -37,7 +38,7 @@ def light_position(plant) -> np.ndarray:
 
 def run(seconds: float):
     plant = sim.load_plant(fish3.FISH3)
-    medium = sim.default_medium(plant)
+    medium = media.default_medium(plant)
     n = plant.steps(seconds)
     batch = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(x, jnp.float32) for x in a]),
                          *[fish3.params(w) for w in WIRINGS])

@@ -1,5 +1,5 @@
 """The salamander as a registry robot, physics-free: joint maps that combine oscillators
-or read phases (cpgjax/robots.py), the plant's mix matrices and controls, feet taken
+or read phases (cpgjax/robots/), the plant's mix matrices and controls, feet taken
 from the robot's own bodies (a pool floor that is a box), worlds, the exporter's
 refusal, jobs and CLI arguments. No MJX rollout is compiled here (tests/test_salamander.py
 has the one)."""
@@ -11,7 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from cpgjax import jobs, media, networks, robots, salamander, sim
+from cpgjax import jobs, media, networks, robots, sim
+from cpgjax.robots import salamander
 from cpgjax.errors import ExportError, InputError, JobError, ModelError
 
 SAL = robots.get_robot("salamander")
@@ -109,14 +110,14 @@ def test_feet_are_the_robots_not_a_box_floor():
 
 
 def test_worlds(plant):
-    assert sim.world_medium(plant, "ground") is None
-    water = sim.world_medium(plant, "water")
+    assert media.world_medium(plant, "ground") is None
+    water = media.world_medium(plant, "water")
     assert water.water.surface_z == media.DEEP and water.water.shore_x == -np.inf
-    pool = sim.world_medium(plant)  # the robot's own: the pool
+    pool = media.world_medium(plant)  # the robot's own: the pool
     assert pool.water.shore_x == 1.0 and pool.water.surface_z == 0.12
     assert pool.links.body.tolist() == list(range(1, plant.mj_model.nbody))
     with pytest.raises(InputError, match="unknown world 'lava' \\(choose from ground, water, pool\\)"):
-        sim.world_medium(plant, "lava")
+        media.world_medium(plant, "lava")
 
 
 def test_export_refuses_combined_maps():

@@ -107,6 +107,77 @@ CPG_INLINE int16_t sin_q15(uint32_t phase)
 #define CPG_K_SCALE(t) ((t) >> (-CPG_K_SHIFT))
 #endif
 
+#if CPG_DRIVE
+/* ---- Drive maps (cpgjax/drive.py, the sharp map): omega, R, X of every oscillator
+ * from the drive d (Q16), evaluated into cpg_t when the drive or the gait changes, not
+ * in every step (a constant drive costs the step nothing). Integer only, so host and
+ * AVR agree to the bit: the ramp s in Q15 from one product, each target the low value
+ * plus s times the rise, then the gate (1 - off) where the drive is past a threshold. */
+static int32_t drive_target(int32_t lo, int32_t rise, uint8_t full, int16_t s, uint16_t keep)
+{
+    int32_t q = lo + (full ? rise : s ? mul32x16(rise * 2, s) : 0);
+    if (keep != 32768U)
+        q = mul32x16(q, (int16_t)keep) * 2;
+    return q;
+}
+
+static void drive_targets(cpg_t *c)
+{
+    const cpg_gait_t *g = &cpg_gaits[c->gait];
+    const cpg_drive_map_t *m = &cpg_drive_maps[c->gait];
+    const int32_t d = c->drive;
+    uint8_t i;
+    for (i = 0; i < CPG_N; i++) {
+        const int32_t lo = (int32_t)CPG_ROM_DWORD(&m->d_lo[i]), hi = (int32_t)CPG_ROM_DWORD(&m->d_hi[i]);
+        int16_t s = 0;
+        uint8_t full = 0;
+        uint16_t keep = 32768U;
+        if (d < lo) {
+            keep = (uint16_t)CPG_ROM_WORD(&m->keep_lo[i]);
+        } else if (d >= hi) {
+            full = 1; /* the whole rise, exactly */
+            if (d > hi)
+                keep = (uint16_t)CPG_ROM_WORD(&m->keep_hi[i]);
+        } else if (d > lo) {
+            const int32_t t = mul32x16((d - lo) << CPG_ROM_BYTE(&m->s_l[i]), (int16_t)CPG_ROM_WORD(&m->s_m[i]));
+            const int32_t s32 = (t + 4096) >> 13;
+            s = (int16_t)(s32 > 32767 ? 32767 : s32);
+        }
+        c->drive_omega[i] = drive_target((int32_t)CPG_ROM_DWORD(&g->omega[i]), (int32_t)CPG_ROM_DWORD(&m->d_omega[i]), full, s, keep);
+        c->drive_R[i] = drive_target((int32_t)CPG_ROM_DWORD(&g->R[i]), (int32_t)CPG_ROM_DWORD(&m->d_R[i]), full, s, keep);
+        c->drive_X[i] = drive_target((int32_t)CPG_ROM_DWORD(&g->X[i]), (int32_t)CPG_ROM_DWORD(&m->d_X[i]), full, s, keep);
+    }
+}
+
+void cpg_set_drive(cpg_t *c, cpg_drive_t d)
+{
+    if (d == c->drive)
+        return;
+    c->drive = d;
+    drive_targets(c);
+}
+
+cpg_drive_t cpg_drive_from_input(uint16_t v)
+{
+    if (v > CPG_DRIVE_INPUT_MAX)
+        v = CPG_DRIVE_INPUT_MAX;
+    return CPG_DRIVE_LO + CPG_DRIVE_STEP * (int32_t)v + (int32_t)((CPG_DRIVE_STEP_FRAC * (uint32_t)v) >> 8);
+}
+
+/* cpg_init starts at the gait's default drive; cpg_set_gait keeps the drive. */
+#define DRIVE_ON_INIT(c) ((c)->drive = (int32_t)CPG_ROM_DWORD(&cpg_drive_maps[(c)->gait].d_default), drive_targets(c))
+#define DRIVE_ON_GAIT(c) drive_targets(c)
+#define TARGET_OMEGA(c, g, i) ((c)->drive_omega[i])
+#define TARGET_R(c, g, i) ((c)->drive_R[i])
+#define TARGET_X(c, g, i) ((c)->drive_X[i])
+#else
+#define DRIVE_ON_INIT(c) ((void)0)
+#define DRIVE_ON_GAIT(c) ((void)0)
+#define TARGET_OMEGA(c, g, i) ((int32_t)CPG_ROM_DWORD(&(g)->omega[i]))
+#define TARGET_R(c, g, i) ((int32_t)CPG_ROM_DWORD(&(g)->R[i]))
+#define TARGET_X(c, g, i) ((int32_t)CPG_ROM_DWORD(&(g)->X[i]))
+#endif
+
 static void update_output(cpg_t *c)
 {
     uint8_t i;
@@ -126,14 +197,72 @@ void cpg_init(cpg_t *c, uint8_t gait)
         c->dx[i] = (int32_t)CPG_ROM_DWORD(&s->dx[i]);
     }
     c->gait = gait;
+    DRIVE_ON_INIT(c);
     update_output(c);
 }
 
 void cpg_set_gait(cpg_t *c, uint8_t gait)
 {
-    if (gait < CPG_N_GAITS)
+    if (gait < CPG_N_GAITS) {
         c->gait = gait;
+        DRIVE_ON_GAIT(c);
+    }
 }
+
+#if CPG_N_FEEDBACK
+/* Feedback (cpgjax.feedback.increment) in the step's own units: each term's reading
+ * (float: the sensors come as floats) times its k, which the exporter made gain x the
+ * state units per step per unit of rate (T 2^32 / 2 pi for the phase, (T a)^2 / 4 2^26
+ * for dr, dx), then rounded to an integer change of this step. Clamped to a quarter
+ * turn (2^30) so the conversion cannot overflow. Float here only: a few operations
+ * per term; the update itself stays integer. */
+static int32_t fb_adv[CPG_N], fb_dr[CPG_N], fb_dx[CPG_N];
+
+static int32_t fb_round(float v)
+{
+    if (v > 1073741824.0f)
+        v = 1073741824.0f;
+    if (v < -1073741824.0f)
+        v = -1073741824.0f;
+    return (int32_t)(v < 0.0f ? v - 0.5f : v + 0.5f);
+}
+
+static void cpg_feedback(const cpg_t *c)
+{
+    const uint8_t end = CPG_ROM_BYTE(&cpg_fb_row[c->gait + 1]);
+    uint8_t i, k, ch;
+    for (i = 0; i < CPG_N; i++)
+        fb_adv[i] = fb_dr[i] = fb_dx[i] = 0;
+    for (k = CPG_ROM_BYTE(&cpg_fb_row[c->gait]); k < end; k++) {
+        const cpg_fb_term_t *t = &cpg_fb_terms[k];
+        const uint8_t term = CPG_ROM_BYTE(&t->term);
+        float s = 0.0f;
+        i = CPG_ROM_BYTE(&t->target);
+        for (ch = 0; ch < CPG_N_SENSORS; ch++) {
+            const int8_t w = (int8_t)CPG_ROM_BYTE(&t->w[ch]);
+            if (w != 0)
+                s += (float)w * c->sensor[ch];
+        }
+        s = CPG_ROM_FLOAT(&t->gain) * s;
+        if (term == CPG_FB_TEGOTAE) /* cos(phi) = sin(phi + a quarter turn), Q15 */
+            fb_adv[i] += fb_round(s * (float)sin_q15(c->phi[i] + 0x40000000UL) * (1.0f / 32768.0f));
+        else if (term == CPG_FB_FREQUENCY)
+            fb_adv[i] += fb_round(s);
+        else if (term == CPG_FB_AMPLITUDE)
+            fb_dr[i] += fb_round(s);
+        else
+            fb_dx[i] += fb_round(s);
+    }
+}
+#define CPG_FB_ADV(i) (fb_adv[i])
+#define CPG_FB_DR(i) (fb_dr[i])
+#define CPG_FB_DX(i) (fb_dx[i])
+#else
+/* Open loop: integer zeros, which the compiler drops. */
+#define CPG_FB_ADV(i) 0
+#define CPG_FB_DR(i) 0
+#define CPG_FB_DX(i) 0
+#endif
 
 /* Scratch for the new phases. Static rather than on the stack: a frame over 63
  * bytes makes avr-gcc address every local with extra pointer arithmetic. */
@@ -145,11 +274,15 @@ void cpg_step(cpg_t *c)
     uint8_t i;
     const cpg_edge_t *ed = &cpg_edges[CPG_ROM_WORD(&g->row[0])];
 
+#if CPG_N_FEEDBACK
+    cpg_feedback(c);
+#endif
+
     /* Every phase advances from the old phases and amplitudes: all new phases
      * first, then r, dr, x, dx in place, each of which reads only its own old
      * values -- the seed's new_* update with one scratch array instead of five. */
     for (i = 0; i < CPG_N; i++) {
-        int32_t adv = (int32_t)CPG_ROM_DWORD(&g->omega[i]);
+        int32_t adv = TARGET_OMEGA(c, g, i);
         const uint32_t phi_i = c->phi[i];
         const cpg_edge_t *const end = &cpg_edges[CPG_ROM_WORD(&g->row[i + 1])];
         for (; ed < end; ed++) {
@@ -160,7 +293,7 @@ void cpg_step(cpg_t *c)
             const int16_t ks = (int16_t)mul32x16((int32_t)(int16_t)CPG_ROM_WORD(&ed->k) * 2, sin_q15(d));
             adv += CPG_K_SCALE(mul32x16(c->r[j], ks));
         }
-        new_phi[i] = phi_i + (uint32_t)adv;
+        new_phi[i] = phi_i + (uint32_t)(adv + CPG_FB_ADV(i));
     }
 
     {
@@ -168,12 +301,12 @@ void cpg_step(cpg_t *c)
         const int16_t x_c1 = (int16_t)CPG_ROM_WORD(&g->x_c1), x_c2 = (int16_t)CPG_ROM_WORD(&g->x_c2);
         for (i = 0; i < CPG_N; i++) {
             const int32_t r = c->r[i], dr = c->dr[i], x = c->x[i], dx = c->dx[i];
-            const int32_t X = (int32_t)CPG_ROM_DWORD(&g->X[i]);
-            c->dr[i] = dr + MUL_CONST((int32_t)CPG_ROM_DWORD(&g->R[i]) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S);
+            const int32_t X = TARGET_X(c, g, i);
+            c->dr[i] = dr + MUL_CONST(TARGET_R(c, g, i) - r, r_c1, CPG_R_C1_S) - MUL_CONST(dr, r_c2, CPG_R_C2_S) + CPG_FB_DR(i);
             c->r[i] = r + dr;
             /* At rest on its target the offset's step is exactly zero. */
-            if (dx != 0 || x != X) {
-                c->dx[i] = dx + MUL_CONST(X - x, x_c1, CPG_X_C1_S) - MUL_CONST(dx, x_c2, CPG_X_C2_S);
+            if (dx != 0 || x != X || CPG_FB_DX(i) != 0) {
+                c->dx[i] = dx + MUL_CONST(X - x, x_c1, CPG_X_C1_S) - MUL_CONST(dx, x_c2, CPG_X_C2_S) + CPG_FB_DX(i);
                 c->x[i] = x + dx;
             }
             c->phi[i] = new_phi[i];

@@ -9,6 +9,21 @@
 #define OP_INIT 0
 #define OP_SET 1
 #define OP_STEP 2
+#define OP_RAMP 3
+
+#if CPG_DRIVE && defined(CHECK_DRIVES)
+/* One drive per step of the plan's drive ramp (check_plan.h). */
+static const cpg_drive_t drives[] CPG_ROM = CHECK_DRIVES;
+#ifdef __AVR__
+#if CPG_FIXED_POINT
+#define DRIVE_AT(k) ((cpg_drive_t)pgm_read_dword(&drives[k]))
+#else
+#define DRIVE_AT(k) pgm_read_float(&drives[k])
+#endif
+#else
+#define DRIVE_AT(k) (drives[k])
+#endif
+#endif
 
 typedef struct {
     uint8_t op;
@@ -18,6 +33,23 @@ typedef struct {
 static const check_op_t plan[] CPG_ROM = CHECK_PLAN;
 
 cpg_t check_state;
+
+#ifdef CHECK_SENSOR_ROWS
+/* Feedback: the recorded sensor table (check_plan.h), row k % CHECK_SENSOR_ROWS before
+ * the plan's k-th step, as the sketch's cpg_read_sensors would; outside the measured call. */
+static uint16_t sensor_row;
+static void feed_sensors(void)
+{
+    uint8_t ch;
+    for (ch = 0; ch < CPG_N_SENSORS; ch++)
+        check_state.sensor[ch] = CPG_ROM_FLOAT(&check_sensor[sensor_row][ch]);
+    if (++sensor_row == CHECK_SENSOR_ROWS)
+        sensor_row = 0;
+}
+#define FEED() feed_sensors()
+#else
+#define FEED() ((void)0)
+#endif
 
 #ifdef __AVR__
 #include <avr/interrupt.h>
@@ -56,9 +88,22 @@ int main(void)
             END();
         } else if (op == OP_SET) {
             cpg_set_gait(&check_state, (uint8_t)arg);
-        } else {
+        }
+#if CPG_DRIVE && defined(CHECK_DRIVES)
+        else if (op == OP_RAMP) {
+            /* Measured with the step: the maps are evaluated whenever the drive changes. */
+            for (k = 0; k < arg; k++) {
+                BEGIN();
+                cpg_set_drive(&check_state, DRIVE_AT(k));
+                cpg_step(&check_state);
+                END();
+            }
+        }
+#endif
+        else {
             n = arg;
             for (k = 0; k < n; k++) {
+                FEED();
                 BEGIN();
                 cpg_step(&check_state);
                 END();
