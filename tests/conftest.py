@@ -18,6 +18,12 @@ import pytest
 # CPGJAX_CACHE_DIR=off runs the suite with it off, as for the library.
 os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache"))
 
+# The suite is compile-bound (short horizons, many programs): LLVM at -O0 compiles XLA's
+# CPU programs about 20 % faster and runs them slower, which short tests do not feel.
+# Subprocesses inherit it, so the CLI tests compile the same programs; a user's own
+# XLA_FLAGS win.
+os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true")
+
 import _schedule  # noqa: E402
 import jax  # noqa: E402
 

@@ -99,9 +99,10 @@ def test_a_job_can_tune_against_pushes(tmp_path):
     the report (best.json's metrics) scores the same pushed protocol."""
     if importlib.util.find_spec("cpgjax.sim") is None:
         pytest.skip("no simulator in this build")
-    back = "[[options.pushes]]\ntime = 0.05\nduration = 0.05\nforce = [-0.2, 0.0, 0.0]\n"
-    start, _, pushed = jobs.build(_tiny_hexapod_job(tmp_path, back))
-    _, _, quiet = jobs.build(_tiny_hexapod_job(tmp_path, name="quiet.toml"))
+    back = "[[options.pushes]]\ntime = 0.05\nduration = 0.05\nforce = [{}, 0.0, 0.0]\n"
+    start, _, pushed = jobs.build(_tiny_hexapod_job(tmp_path, back.format(-0.2)))
+    # The calm reference: the same push with no force, so the same program (one compile less).
+    _, _, quiet = jobs.build(_tiny_hexapod_job(tmp_path, back.format(0.0), name="quiet.toml"))
     value, calm = float(pushed.fn(start.params)), float(quiet.fn(start.params))
     assert "1 push" in pushed.description
     assert value == pytest.approx(pushed.report(start)["value"], abs=1e-6)
