@@ -302,7 +302,24 @@ def header_data(configs, names, mode: str = "float") -> str:
         lines = ["    { 0, 0, { " + ", ".join("0" for _ in chans) + " }, 0.0f }"]  # C has no empty arrays; no row reaches it
     return ("\n\n/* Feedback terms, each gait's in its params file's order. */\n"
             f"static const uint8_t cpg_fb_row[CPG_N_GAITS + 1] CPG_ROM = {_c.array(rows, str, per_line=32)};\n"
-            "static const cpg_fb_term_t cpg_fb_terms[CPG_N_FEEDBACK_ALLOC] CPG_ROM = {\n" + ",\n".join(lines) + "\n};")
+            "static const cpg_fb_term_t cpg_fb_terms[CPG_N_FEEDBACK_ALLOC] CPG_ROM = {\n" + ",\n".join(lines) + "\n};\n"
+            + _INPUT_C)
+
+
+# One term's input, for the float and the fixed-point update alike (both read it in float).
+_INPUT_C = """
+/* A term's input: its gain times the signed sum of the channels in its source. */
+static float cpg_fb_input(const cpg_fb_term_t *t, const float *sensor)
+{
+    float s = 0.0f;
+    uint8_t ch;
+    for (ch = 0; ch < CPG_N_SENSORS; ch++) {
+        const int8_t w = (int8_t)CPG_ROM_BYTE(&t->w[ch]);
+        if (w != 0)
+            s += (float)w * sensor[ch];
+    }
+    return CPG_ROM_FLOAT(&t->gain) * s;
+}"""
 
 
 def sketch_block(wiring: Sequence[Wiring]) -> str:

@@ -230,20 +230,14 @@ static int32_t fb_round(float v)
 static void cpg_feedback(const cpg_t *c)
 {
     const uint8_t end = CPG_ROM_BYTE(&cpg_fb_row[c->gait + 1]);
-    uint8_t i, k, ch;
+    uint8_t i, k;
     for (i = 0; i < CPG_N; i++)
         fb_adv[i] = fb_dr[i] = fb_dx[i] = 0;
     for (k = CPG_ROM_BYTE(&cpg_fb_row[c->gait]); k < end; k++) {
         const cpg_fb_term_t *t = &cpg_fb_terms[k];
         const uint8_t term = CPG_ROM_BYTE(&t->term);
-        float s = 0.0f;
+        const float s = cpg_fb_input(t, c->sensor);
         i = CPG_ROM_BYTE(&t->target);
-        for (ch = 0; ch < CPG_N_SENSORS; ch++) {
-            const int8_t w = (int8_t)CPG_ROM_BYTE(&t->w[ch]);
-            if (w != 0)
-                s += (float)w * c->sensor[ch];
-        }
-        s = CPG_ROM_FLOAT(&t->gain) * s;
         if (term == CPG_FB_TEGOTAE) /* cos(phi) = sin(phi + a quarter turn), Q15 */
             fb_adv[i] += fb_round(s * (float)sin_q15(c->phi[i] + 0x40000000UL) * (1.0f / 32768.0f));
         else if (term == CPG_FB_FREQUENCY)

@@ -178,20 +178,14 @@ static float fb_phi[CPG_N], fb_ddr[CPG_N], fb_ddx[CPG_N];
 static void cpg_feedback(const cpg_t *c, float ar, float ax)
 {
     const uint8_t end = CPG_ROM_BYTE(&cpg_fb_row[c->gait + 1]);
-    uint8_t i, k, ch;
+    uint8_t i, k;
     for (i = 0; i < CPG_N; i++)
         fb_phi[i] = fb_ddr[i] = fb_ddx[i] = 0.0f;
     for (k = CPG_ROM_BYTE(&cpg_fb_row[c->gait]); k < end; k++) {
         const cpg_fb_term_t *t = &cpg_fb_terms[k];
         const uint8_t term = CPG_ROM_BYTE(&t->term);
-        float s = 0.0f;
+        const float s = cpg_fb_input(t, c->sensor);
         i = CPG_ROM_BYTE(&t->target);
-        for (ch = 0; ch < CPG_N_SENSORS; ch++) {
-            const int8_t w = (int8_t)CPG_ROM_BYTE(&t->w[ch]);
-            if (w != 0)
-                s += (float)w * c->sensor[ch];
-        }
-        s = rom_float(&t->gain) * s;
         if (term == CPG_FB_TEGOTAE)
             fb_phi[i] += s * cosf(c->phi[i]);
         else if (term == CPG_FB_FREQUENCY)
