@@ -18,11 +18,14 @@ import pytest
 # CPGJAX_CACHE_DIR=off runs the suite with it off, as for the library.
 os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache"))
 
-# The suite is compile-bound (short horizons, many programs): LLVM at -O0 compiles XLA's
-# CPU programs about 20 % faster and runs them slower, which short tests do not feel.
+# The suite is compile-bound (short horizons, many programs). XLA's CPU backend without
+# its fusion emitters (the elemental emitters, as before they came) and LLVM at -O0
+# compiles MJX programs 2-3x faster: a hexapod gradient 49 s -> 23 s, its rollout
+# 8.6 s -> 3.0 s, and they run no slower than with the emitters (docs/reliability.md).
 # Subprocesses inherit it, so the CLI tests compile the same programs; a user's own
 # XLA_FLAGS win.
-os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true")
+SUITE_XLA_FLAGS = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true --xla_cpu_use_fusion_emitters=false"
+os.environ.setdefault("XLA_FLAGS", SUITE_XLA_FLAGS)
 
 import _schedule  # noqa: E402
 import jax  # noqa: E402

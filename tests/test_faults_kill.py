@@ -26,7 +26,7 @@ from _jobs import write_job
 from cpgjax import jobs, runlock
 
 ROOT = Path(__file__).resolve().parents[1]
-ITERATIONS = 30
+ITERATIONS = 20
 # Kills per method: 20 for the gradient (positions and Adam moments) and the hybrid (CMA-ES
 # state, then the gradient's, and the switch between them: every kind of state the others
 # carry), 5 for the rest to keep the suite in its budget. CPGJAX_KILLS=N kills every

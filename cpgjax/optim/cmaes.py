@@ -46,7 +46,9 @@ ALGORITHMS = {"cmaes": CMA_ES, "sep_cmaes": Sep_CMA_ES}
 
 def make(cfg: CMAESConfig, space: Space, population: int, name: str = "cmaes") -> Method:
     es = ALGORITHMS[name](population_size=population, solution=jnp.zeros(space.dim))
-    es_params = es.default_params.replace(std_init=jnp.asarray(cfg.sigma))
+    # evosax computes its defaults op by op: about 40 programs of one operation each, a
+    # second of every run's start-up on a CPU. Traced, they are one program.
+    es_params = jax.jit(lambda: es.default_params.replace(std_init=jnp.asarray(cfg.sigma)))()
 
     def init(key, z0) -> CMAESState:
         # The distribution starts at the population's first member, the start gait (its
