@@ -1,4 +1,5 @@
-"""JAX's persistent compilation cache, on by default for cpgjax commands.
+"""Compiling once, and fast: JAX's persistent compilation cache, on by default for
+cpgjax commands, and XLA's CPU code generator as cpgjax sets it.
 
 MJX programs take tens of seconds to minutes to compile on a CPU; with the cache a
 repeated job or command loads them from disk instead. The location is
@@ -20,8 +21,30 @@ def cache_dir() -> Path | None:
     return base / "cpgjax" / "jax"
 
 
+# XLA:CPU's fusion emitters (its default code generator) compile MJX's programs 1.5-2x
+# slower than the elemental emitters beside them, and their code runs no faster: the
+# hexapod's 1 s gradient compiled in 193 s and ran in 1.42 s with them, 133 s and 0.92 s
+# without (2 loaded cores, jaxlib 0.10.2; docs/reliability.md). Only the CPU backend
+# reads these; a flag the user's XLA_FLAGS already names is left as the user set it.
+CPU_FLAGS = ("--xla_cpu_use_fusion_emitters=false",)
+
+
+def set_cpu_flags() -> str:
+    """Add :data:`CPU_FLAGS` to ``$XLA_FLAGS``; XLA reads it when JAX's backend starts, so
+    this counts only before the process's first computation (as :func:`enable` is called
+    by the CLI, the benchmarks and the notebooks). Returns the flags."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    for flag in CPU_FLAGS:
+        if flag.split("=")[0] not in flags:
+            flags = f"{flags} {flag}".strip()
+    os.environ["XLA_FLAGS"] = flags
+    return flags
+
+
 def enable(path: str | os.PathLike | None = None, min_compile_secs: float = 1.0) -> Path | None:
-    """Point JAX's persistent cache at ``path`` (default :func:`cache_dir`). Returns it."""
+    """Set XLA's CPU flags (:func:`set_cpu_flags`) and point JAX's persistent cache at
+    ``path`` (default :func:`cache_dir`). Returns the cache's folder."""
+    set_cpu_flags()
     import jax
 
     target = Path(path) if path is not None else cache_dir()

@@ -18,14 +18,14 @@ import pytest
 # CPGJAX_CACHE_DIR=off runs the suite with it off, as for the library.
 os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache"))
 
-# The suite is compile-bound (short horizons, many programs). XLA's CPU backend without
-# its fusion emitters (the elemental emitters, as before they came) and LLVM at -O0
-# compiles MJX programs 2-3x faster: a hexapod gradient 49 s -> 23 s, its rollout
-# 8.6 s -> 3.0 s, and they run no slower than with the emitters (docs/reliability.md).
-# Subprocesses inherit it, so the CLI tests compile the same programs; a user's own
-# XLA_FLAGS win.
-SUITE_XLA_FLAGS = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true --xla_cpu_use_fusion_emitters=false"
-os.environ.setdefault("XLA_FLAGS", SUITE_XLA_FLAGS)
+# The suite is compile-bound (short horizons, many programs). Beside cpgjax's own CPU
+# flag (the elemental emitters: cache.enable below adds it), LLVM without its expensive
+# passes compiles MJX programs faster still and runs them as fast. Not -O0: with the
+# elemental emitters it compiles a program's arithmetic differently per shape, and four
+# bit-for-bit tests (sharded = one device, two processes = one) failed
+# (docs/reliability.md). Subprocesses inherit the flags, so the CLI tests compile the same
+# programs; a user's own XLA_FLAGS win.
+os.environ.setdefault("XLA_FLAGS", "--xla_llvm_disable_expensive_passes=true")
 
 import _schedule  # noqa: E402
 import jax  # noqa: E402

@@ -98,3 +98,15 @@ def test_compilation_cache_location_is_configurable(monkeypatch, tmp_path):
     monkeypatch.delenv("CPGJAX_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert cache.cache_dir() == tmp_path / "cpgjax" / "jax"
+
+
+def test_cpu_flags_are_added_once_and_a_users_setting_wins(monkeypatch):
+    from cpgjax import cache
+
+    monkeypatch.delenv("XLA_FLAGS", raising=False)
+    assert cache.set_cpu_flags() == "--xla_cpu_use_fusion_emitters=false"
+    monkeypatch.setenv("XLA_FLAGS", "--xla_force_host_platform_device_count=2")
+    cache.set_cpu_flags()
+    assert cache.set_cpu_flags() == "--xla_force_host_platform_device_count=2 --xla_cpu_use_fusion_emitters=false"
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_use_fusion_emitters=true")
+    assert cache.set_cpu_flags() == "--xla_cpu_use_fusion_emitters=true"
