@@ -5,6 +5,7 @@ Compiles are shared: the four gaits run as one vmapped program (module fixture).
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -273,9 +274,21 @@ def _cli(*args):
     return subprocess.run([sys.executable, "-m", "cpgjax", *args], check=False, cwd=ROOT, capture_output=True, text=True, timeout=600)
 
 
+# The forward gait for 0.5 s from 2 starts, as `cpgjax evaluate --json` prints it: run once
+# for the file (a process's start-up and trace is most of its 10 s), compared with a second
+# process's output (determinism) and with a pushed run (the push's effect).
+QUIET = ("evaluate", "--robot", "hexapod3", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
+
+
+@functools.cache
+def _quiet() -> dict:
+    r = _cli(*QUIET)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
 def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):
-    args = ("evaluate", "--robot", "hexapod3", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
-    r = _cli(*args, "--save", str(tmp_path / "run.npz"))
+    r = _cli(*QUIET, "--save", str(tmp_path / "run.npz"))
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     for key in ("forward_m", "lateral_m", "yaw_rad", "fell", "objective", "physics_steps"):
@@ -285,8 +298,7 @@ def test_cli_evaluate_json_is_deterministic_and_walks(tmp_path):
     assert out["fell"] is False
     assert out["diverged"] is False and out["diverged_starts"] == 0
     assert out["physics_steps"] == 2 * 50 * 2
-    again = json.loads(_cli(*args).stdout)
-    assert again["objective"] == out["objective"]
+    assert _quiet()["objective"] == out["objective"]  # another process, the same bits
     from cpgjax import runs
 
     run = runs.load(tmp_path / "run.npz")
@@ -372,12 +384,11 @@ def test_friction_and_mass_are_vmappable_model_fields(varied):
 
 
 def test_cli_evaluate_push_and_perturb():
-    base = ("evaluate", "--gait", "forward", "--seconds", "0.5", "--starts", "2", "--json")
-    r = _cli(*base, "--push", "0.1,0.1,0,0.5,0", "--perturb", '0.2={"phi": [0, 0.5, 0]}')
+    r = _cli(*QUIET, "--push", "0.1,0.1,0,0.5,0", "--perturb", '0.2={"phi": [0, 0.5, 0]}')
     assert r.returncode == 0, r.stderr
     pushed = json.loads(r.stdout)
-    quiet = json.loads(_cli(*base).stdout)
+    quiet = _quiet()
     assert pushed["lateral_m"] - quiet["lateral_m"] > 0.005, (pushed["lateral_m"], quiet["lateral_m"])
-    r = _cli(*base, "--push", "0.1,0.1,0.5")
+    r = _cli(*QUIET, "--push", "0.1,0.1,0.5")
     assert r.returncode == 2
     assert "--push must look like T,DURATION,FX,FY,FZ (s, s, N), got '0.1,0.1,0.5'" in r.stderr
