@@ -37,6 +37,14 @@ CACHE_DIR = cache.enable()
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def xla_flags(extra: str) -> str:
+    """The suite's XLA flags (above, and cpgjax's own from cache.enable) plus ``extra``,
+    for a subprocess that needs a flag of its own (a device count): what it computes must
+    come from the code generator the in-process reference used, or "bit for bit"
+    compares two code generators."""
+    return f"{os.environ.get('XLA_FLAGS', '')} {extra}".strip()
+
+
 @pytest.fixture
 def x64():
     """Run the test body with float64 enabled."""

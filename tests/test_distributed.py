@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 from _jobs import write_job
+from conftest import xla_flags
 
 from cpgjax import jobs
 
@@ -36,13 +37,6 @@ def _job(tmp: Path, iterations: int) -> Path:
     return path
 
 
-def _xla_flags(extra: str) -> str:
-    """The suite's own XLA flags (tests/conftest.py) plus ``extra``: the reference run in
-    this process must compile as the two processes do, or "bit for bit" compares two
-    code generators."""
-    return f"{os.environ.get('XLA_FLAGS', '')} {extra}".strip()
-
-
 def _launch(job: Path, port: int, tmp: Path) -> list[subprocess.Popen]:
     """Process i runs in tmp/pI and writes to its own relative folder 'run': process 1's
     stays absent if it writes nothing."""
@@ -50,7 +44,7 @@ def _launch(job: Path, port: int, tmp: Path) -> list[subprocess.Popen]:
     for i in range(2):
         cwd = tmp / f"p{i}"
         cwd.mkdir(exist_ok=True)
-        env = dict(os.environ, PYTHONPATH=str(ROOT), JAX_PLATFORMS="cpu", XLA_FLAGS=_xla_flags("--xla_force_host_platform_device_count=2"),
+        env = dict(os.environ, PYTHONPATH=str(ROOT), JAX_PLATFORMS="cpu", XLA_FLAGS=xla_flags("--xla_force_host_platform_device_count=2"),
                    JAX_COORDINATOR_ADDRESS=f"127.0.0.1:{port}", JAX_NUM_PROCESSES="2", JAX_PROCESS_ID=str(i),
                    CPGJAX_DISTRIBUTED_TIMEOUT=str(TIMEOUT))
         cmd = [sys.executable, "-m", "cpgjax", "optimize", str(job), "--out", "run", "--no-progress"]

@@ -11,6 +11,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from conftest import xla_flags
+
 ROOT = Path(__file__).resolve().parents[1]
 
 SCRIPT = r"""
@@ -43,7 +45,7 @@ print(json.dumps(out))
 
 
 def test_sharded_population_equals_single_device(tmp_path):
-    env = dict(os.environ, XLA_FLAGS=f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count=4".strip(), JAX_PLATFORMS="cpu")
+    env = dict(os.environ, XLA_FLAGS=xla_flags("--xla_force_host_platform_device_count=4"), JAX_PLATFORMS="cpu")
     run = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path)], check=False, cwd=ROOT, env=env, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr[-3000:]
     out = json.loads(run.stdout.strip().splitlines()[-1])
