@@ -21,10 +21,11 @@ def cache_dir() -> Path | None:
     return base / "cpgjax" / "jax"
 
 
-# XLA:CPU's fusion emitters (its default code generator) compile MJX's programs 1.5-2x
-# slower than the elemental emitters beside them, and their code runs no faster: the
-# hexapod's 1 s gradient compiled in 193 s and ran in 1.42 s with them, 133 s and 0.92 s
-# without (2 loaded cores, jaxlib 0.10.2; docs/reliability.md). Only the CPU backend
+# XLA:CPU's fusion emitters (its default code generator) compile MJX's programs about
+# 1.4-1.5x slower than the elemental emitters beside them, and their code runs slower:
+# the hexapod's 1 s objective compiled in 8.0 s and ran in 0.043 s with them, 5.6 s and
+# 0.024 s without; its gradient 49.1 s / 0.32 s against 33.2 s / 0.27 s (2 idle cores,
+# jaxlib 0.10.2; benchmarks/xla_cpu_flags.py, docs/reliability.md). Only the CPU backend
 # reads these; a flag the user's XLA_FLAGS already names is left as the user set it.
 CPU_FLAGS = ("--xla_cpu_use_fusion_emitters=false",)
 

@@ -19,8 +19,9 @@ import pytest
 os.environ.setdefault("CPGJAX_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".jax_cache"))
 
 # The suite is compile-bound (short horizons, many programs). Beside cpgjax's own CPU
-# flag (the elemental emitters: cache.enable below adds it), LLVM without its expensive
-# passes compiles MJX programs faster still and runs them as fast. Not -O0: with the
+# flag (the elemental emitters: cache.enable below adds it), the suite runs LLVM without
+# its expensive passes (no clear gain measured on an idle machine, no loss either;
+# benchmarks/xla_cpu_flags.py; the suite's timed runs used it). Not -O0: with the
 # elemental emitters it compiles a program's arithmetic differently per shape, and four
 # bit-for-bit tests (sharded = one device, two processes = one) failed
 # (docs/reliability.md). Subprocesses inherit the flags, so the CLI tests compile the same
